@@ -1,0 +1,229 @@
+"""Scenario file schema (pydantic v2): what a spacecraft scenario YAML may say.
+
+Every model forbids unknown keys. Units are in field names (``_deg``, ``_s``, ``_mn_m``,
+``_rpm``); adcs.config.build converts them to SI through adcs.config.units, nowhere else.
+Quaternions are [e1, e2, e3, eta] (scalar last) and represent C_bi (inertial -> body) for
+attitudes, C_ti for targets.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal, Union
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+Vec3 = tuple[float, float, float]
+
+
+class Strict(BaseModel):
+    """Base: unknown keys are errors; instances are immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _unit_vector_check(v: Vec3, name: str) -> Vec3:
+    if math.sqrt(sum(c * c for c in v)) < 1e-12:
+        raise ValueError(f"{name} must be a non-zero vector, got {list(v)}")
+    return v
+
+
+class AttitudeSpec(Strict):
+    """An attitude, either as a quaternion [e1 e2 e3 eta] or as a rotation about an axis.
+
+    ``axis`` + ``angle_deg`` is the rotation from the inertial frame to the frame described
+    (C = cos a 1 + (1 - cos a) n n^T - sin a n^x).
+    """
+
+    quaternion: tuple[float, float, float, float] | None = None
+    axis: Vec3 | None = None
+    angle_deg: float | None = None
+
+    @model_validator(mode="after")
+    def _one_form(self):
+        if self.quaternion is not None:
+            if self.axis is not None or self.angle_deg is not None:
+                raise ValueError("give either 'quaternion' or 'axis' with 'angle_deg', not both")
+            norm = math.sqrt(sum(c * c for c in self.quaternion))
+            if abs(norm - 1.0) > 1e-6:
+                raise ValueError(f"quaternion must have unit norm (|q| = {norm:.9g}); expected [e1, e2, e3, eta] with |q| = 1")
+        elif self.axis is None or self.angle_deg is None:
+            raise ValueError("expected 'quaternion: [e1, e2, e3, eta]' or both 'axis' and 'angle_deg'")
+        else:
+            _unit_vector_check(self.axis, "axis")
+        return self
+
+
+IDENTITY = AttitudeSpec(quaternion=(0.0, 0.0, 0.0, 1.0))
+
+
+class WheelSpec(Strict):
+    """One reaction wheel (reference section 5). The source gives no maximum torque or speed:
+    a scenario states them as assumptions."""
+
+    axis_b: Vec3 = Field(description="spin axis in body axes (normalised on build)")
+    rotor_inertia_kg_m2: float = Field(gt=0)
+    max_torque_mn_m: float = Field(gt=0)
+    max_speed_rpm: float = Field(gt=0)
+    bias_speed_rad_s: float = Field(0.0, description="nominal speed held between manoeuvres")
+    viscous_damping_n_m_s: float = Field(ge=0, description="B in J dOmega/dt + B Omega = tau, N m s/rad")
+    friction_compensation: bool = Field(
+        True, description="the wheel's torque loop supplies B Omega so the command is the net torque"
+    )
+
+    _axis = field_validator("axis_b")(lambda v: _unit_vector_check(v, "axis_b"))
+
+
+class SpacecraftSpec(Strict):
+    """Rigid spacecraft. ``inertia_kg_m2`` is about the centre of mass in body axes and
+    INCLUDES the wheel rotors (adcs.dynamics)."""
+
+    name: str = Field(description="the name requirement files match in 'applies_to'")
+    mass_kg: float = Field(gt=0)
+    inertia_kg_m2: tuple[Vec3, Vec3, Vec3]
+    wheels: list[WheelSpec] = Field(min_length=1)
+
+    @field_validator("inertia_kg_m2")
+    @classmethod
+    def _physical_inertia(cls, v):
+        inertia = np.array(v, dtype=float)
+        if not np.allclose(inertia, inertia.T, rtol=0.0, atol=1e-12):
+            raise ValueError("inertia_kg_m2 must be symmetric (I_ij = I_ji)")
+        principal = np.linalg.eigvalsh(inertia)
+        if principal[0] <= 0.0:
+            raise ValueError(f"inertia_kg_m2 must be positive definite; principal moments {principal.tolist()}")
+        a, b, c = principal
+        if a + b < c * (1.0 - 1e-9):
+            raise ValueError(f"principal moments {principal.tolist()} violate the triangle inequality I1 + I2 >= I3")
+        return v
+
+
+class InitialState(Strict):
+    attitude: AttitudeSpec = IDENTITY
+    rate_deg_s: Vec3 = (0.0, 0.0, 0.0)
+    wheel_speed_rad_s: list[float] | Literal["bias"] = Field(
+        "bias", description="speeds relative to the body, or 'bias' for each wheel's bias speed"
+    )
+
+
+class PDControllerSpec(Strict):
+    """Per-axis discrete pole placement from time-domain specs (reference section 7)."""
+
+    type: Literal["pd"]
+    settling_time_s: float = Field(gt=0, description="2 % settling time spec of the design")
+    overshoot_pct: float = Field(gt=0, lt=100)
+    axis_spread: float = Field(0.05, ge=0, lt=0.5, description="axis j designed for Ts (1 - spread j)")
+
+
+class TorqueCommandRow(Strict):
+    time_s: float = Field(ge=0)
+    wheel_torque_mn_m: list[float]
+
+
+class OpenLoopSpec(Strict):
+    """Piecewise-constant wheel torque commands instead of a controller (for dynamics checks
+    and replays): rows here, or a CSV file with columns time_s, then one torque per wheel in
+    mN m (path relative to the scenario file)."""
+
+    type: Literal["open_loop"]
+    wheel_torque_commands: list[TorqueCommandRow] | None = None
+    csv: str | None = None
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        if (self.wheel_torque_commands is None) == (self.csv is None):
+            raise ValueError("open_loop needs exactly one of 'wheel_torque_commands' or 'csv'")
+        return self
+
+
+ControllerSpec = Annotated[Union[PDControllerSpec, OpenLoopSpec], Field(discriminator="type")]
+
+
+class FlightSoftwareSpec(Strict):
+    control_period_s: float = Field(1.0, gt=0)
+    estimator: Literal["truth"] = "truth"
+    controller: ControllerSpec
+
+
+class TargetSpec(Strict):
+    """Target attitude q_ti from ``time_s`` on (before the first target the controller holds
+    the initial attitude)."""
+
+    time_s: float = Field(ge=0)
+    attitude: AttitudeSpec
+
+
+class ExternalTorqueRow(Strict):
+    """Piecewise-constant external torque on the body from ``time_s`` on."""
+
+    time_s: float = Field(ge=0)
+    torque_mn_m: Vec3
+
+
+class SimulationSpec(Strict):
+    duration_s: float = Field(gt=0)
+    step_s: float = Field(0.1, gt=0, description="RK4 substep; must divide the control period")
+    seed: int = Field(0, ge=0)
+
+
+class RequirementRef(Strict):
+    file: str = Field(description="requirement file, relative to the scenario file")
+    ids: list[str] | None = Field(None, description="ids to verify; all that apply when absent")
+
+
+class Scenario(Strict):
+    name: str
+    description: str = ""
+    spacecraft: SpacecraftSpec
+    body_axes: dict[str, Vec3] = Field(
+        default_factory=dict,
+        description="named body axes; each gives a recorded signal pointing_error_<name>",
+    )
+    initial: InitialState = InitialState()
+    flight_software: FlightSoftwareSpec
+    targets: list[TargetSpec] = Field(default_factory=list)
+    external_torque: list[ExternalTorqueRow] = Field(default_factory=list)
+    simulation: SimulationSpec
+    requirements: list[RequirementRef] = Field(default_factory=list)
+
+    @field_validator("body_axes")
+    @classmethod
+    def _axes_nonzero(cls, v):
+        for name, axis in v.items():
+            _unit_vector_check(axis, f"body_axes.{name}")
+        return v
+
+    @field_validator("targets", "external_torque")
+    @classmethod
+    def _ascending(cls, rows):
+        times = [r.time_s for r in rows]
+        if any(b <= a for a, b in zip(times, times[1:])):
+            raise ValueError(f"rows must be in strictly ascending time_s order, got {times}")
+        return rows
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        n_wheels = len(self.spacecraft.wheels)
+        period = self.flight_software.control_period_s
+        n_sub = period / self.simulation.step_s
+        if abs(n_sub - round(n_sub)) > 1e-9:
+            raise ValueError(
+                f"simulation.step_s={self.simulation.step_s} must divide "
+                f"flight_software.control_period_s={period} into a whole number of substeps"
+            )
+        speeds = self.initial.wheel_speed_rad_s
+        if speeds != "bias" and len(speeds) != n_wheels:
+            raise ValueError(f"initial.wheel_speed_rad_s has {len(speeds)} entries for {n_wheels} wheels")
+        controller = self.flight_software.controller
+        if isinstance(controller, OpenLoopSpec) and controller.wheel_torque_commands:
+            for row in controller.wheel_torque_commands:
+                if len(row.wheel_torque_mn_m) != n_wheels:
+                    raise ValueError(
+                        f"open-loop row at time_s={row.time_s} has {len(row.wheel_torque_mn_m)} torques for {n_wheels} wheels"
+                    )
+        if isinstance(controller, PDControllerSpec):
+            axes = np.array([w.axis_b for w in self.spacecraft.wheels], dtype=float)
+            if np.linalg.matrix_rank(axes, tol=1e-6) < 3:
+                raise ValueError("a 3-axis controller needs wheel axes spanning all three body axes")
+        return self

@@ -1,0 +1,71 @@
+"""Front door of the simulator: fly a scenario and return its recorded signals."""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+import adcs
+from adcs.attitude import principal_angle, quat_to_matrix
+from adcs.config.build import BuiltScenario, build
+from adcs.config.loader import load_model
+from adcs.config.scenario_schema import Scenario
+from adcs.signals import Channel, Signals, pointing_error, target_change_events
+from adcs.simulation import BatchRecord, fly
+
+
+def load_scenario(path: Path) -> Scenario:
+    """Validate a scenario YAML (raises adcs.config.loader.ConfigError naming file:line)."""
+    return load_model(path, Scenario)
+
+
+def file_sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def record_to_signals(built: BuiltScenario, record: BatchRecord, provenance: dict) -> Signals:
+    """Name the kernel's arrays, add the derived error signals and the events."""
+    inp = built.inputs
+    # h_b = I_b omega_b + sum_i J_i Omega_i a_i (adcs.dynamics)
+    h_b = np.einsum("nij,ntj->nti", inp.inertia_b, record.omega_b) + np.einsum(
+        "nw,ntw,nwi->nti", inp.rotor_inertia, record.wheel_speed, inp.wheel_axes_b
+    )
+    h_i = np.einsum("ntji,ntj->nti", quat_to_matrix(record.q_bi), h_b)
+    ch = {
+        "q_bi": Channel(record.q_bi, "1", "inertial->body", "true attitude quaternion [e1 e2 e3 eta]"),
+        "omega_b": Channel(record.omega_b, "rad/s", "body", "true body rate relative to inertial"),
+        "wheel_speed": Channel(record.wheel_speed, "rad/s", "wheel axes", "wheel speed relative to the body"),
+        "wheel_torque_cmd": Channel(record.wheel_torque_cmd, "N m", "wheel axes", "commanded motor torque"),
+        "wheel_torque_motor": Channel(
+            record.wheel_torque_motor, "N m", "wheel axes", "delivered motor torque (frame mean, after saturation)"
+        ),
+        "torque_demand_b": Channel(record.torque_demand_b, "N m", "body", "controller body torque demand u_b"),
+        "ext_torque_b": Channel(record.ext_torque_b, "N m", "body", "external torque at the frame start"),
+        "q_ti": Channel(record.q_ti, "1", "inertial->target", "target attitude in force"),
+        "q_bt": Channel(record.q_bt, "1", "target->body", "error quaternion q_bi (x) q_ti^-1"),
+        "attitude_error": Channel(principal_angle(record.q_bt), "rad", "-", "principal angle of q_bt"),
+        "h_i": Channel(h_i, "N m s", "inertial", "total angular momentum (body + wheels)"),
+    }
+    for name, axis in built.body_axes_b.items():
+        ch[f"pointing_error_{name}"] = Channel(
+            pointing_error(record.q_bt, axis), "rad", "-", f"angle between body axis {name} {axis.tolist()} and its target"
+        )
+    events = target_change_events(
+        built.t_s, inp.target_times, inp.target_q_ti[0], inp.x0[0, 3:7], built.body_axes_b
+    )
+    return Signals(t_s=built.t_s, channels=ch, events=events, provenance=provenance)
+
+
+def run_scenario(scenario: Scenario, scenario_path: Path, *, seed: int | None = None) -> tuple[BuiltScenario, Signals]:
+    """Build and fly one scenario (a batch of one); ``seed`` overrides the scenario's."""
+    scenario_path = Path(scenario_path)
+    built = build(scenario, scenario_path.parent)
+    provenance = {
+        "scenario": str(scenario_path),
+        "scenario_sha256": file_sha256(scenario_path),
+        "seed": scenario.simulation.seed if seed is None else seed,
+        "version": adcs.__version__,
+    }
+    return built, record_to_signals(built, fly(built.inputs), provenance)

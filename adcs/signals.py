@@ -1,0 +1,103 @@
+"""Recorded signals: the one format the simulator writes and the verifier reads.
+
+A ``Signals`` holds a time grid ``t_s`` (T,) and named channels, each an array (N, T, ...)
+(N batch members) in SI with a unit, a frame and a description, plus the events of the run
+(e.g. each target change, with the step it commands in each error signal). On disk it is one
+``signals.npz``: one array per channel under its name, ``t_s``, and ``__meta__`` (a JSON string
+with units, frames, descriptions, events and provenance). ``docs/signals.md`` lists the
+channels.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from adcs.attitude import attitude_angle_between, axis_angle_between, quat_to_matrix, rotate
+
+
+@dataclass(frozen=True)
+class Channel:
+    values: np.ndarray  # (N, T, ...)
+    unit: str
+    frame: str
+    description: str
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happened at ``time_s``; ``steps`` maps an error signal to the change the
+    event commands in it (e.g. the slew angle of a target change), SI."""
+
+    kind: str
+    time_s: float
+    steps: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class Signals:
+    t_s: np.ndarray
+    channels: dict[str, Channel]
+    events: list[Event]
+    provenance: dict
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.channels[name].values
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.channels
+
+    def events_of(self, kind: str) -> list[Event]:
+        return [e for e in self.events if e.kind == kind]
+
+    def save(self, path: Path) -> None:
+        meta = {
+            "format": "adcs-verify signals 1",
+            "provenance": self.provenance,
+            "channels": {
+                n: {"unit": c.unit, "frame": c.frame, "description": c.description, "shape": list(c.values.shape)}
+                for n, c in self.channels.items()
+            },
+            "events": [{"kind": e.kind, "time_s": e.time_s, "steps": e.steps} for e in self.events],
+        }
+        arrays = {n: c.values for n, c in self.channels.items()}
+        np.savez_compressed(path, t_s=self.t_s, __meta__=np.array(json.dumps(meta)), **arrays)
+
+    @classmethod
+    def load(cls, path: Path) -> Signals:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["__meta__"]))
+            channels = {
+                n: Channel(data[n], m["unit"], m["frame"], m["description"]) for n, m in meta["channels"].items()
+            }
+            t_s = data["t_s"]
+        events = [Event(e["kind"], e["time_s"], e["steps"]) for e in meta["events"]]
+        return cls(t_s=t_s, channels=channels, events=events, provenance=meta["provenance"])
+
+
+def pointing_error(q_bt: np.ndarray, axis_b: np.ndarray) -> np.ndarray:
+    """Angle between a body axis a and where the target wants it: angle(a, C_bt a), rad."""
+    return axis_angle_between(axis_b, rotate(quat_to_matrix(q_bt), axis_b))
+
+
+def target_change_events(t_s, target_times, target_q_ti, q_initial, body_axes_b) -> list[Event]:
+    """One event per scheduled target that differs from the attitude held before it, inside
+    the run; its steps are the commanded change of attitude_error and of each pointing error."""
+    events = []
+    previous = np.asarray(q_initial)
+    for time_s, q_ti in zip(target_times, target_q_ti):
+        if not (0.0 <= time_s <= t_s[-1]):
+            continue
+        slew = float(attitude_angle_between(q_ti, previous))
+        if slew > 1e-9:
+            steps = {"attitude_error": slew}
+            c_old, c_new = quat_to_matrix(previous), quat_to_matrix(q_ti)
+            for name, axis in body_axes_b.items():
+                # the axis' inertial target direction before and after: C_ti^T a
+                steps[f"pointing_error_{name}"] = float(axis_angle_between(c_old.T @ axis, c_new.T @ axis))
+            events.append(Event("target_change", float(time_s), steps))
+        previous = q_ti
+    return events

@@ -1,0 +1,192 @@
+"""The frame loop: flight software at the control period, RK4 substeps in between, batch first.
+
+One call flies a whole batch (a single run is a batch of one). For every member and every
+control frame k (t_k = k T):
+
+    1. record the true state at t_k;
+    2. flight software: estimate (``truth`` in this slice) -> target from the schedule ->
+       error quaternion q_bt = q_bi (x) q_ti^-1 -> discrete PD u_b = -(Kd omega_b + Kp e_bt)
+       -> wheel torque command tau_cmd = W u_b with W = -pinv(A) (A: wheel axes as columns),
+       or an open-loop schedule of wheel torque commands instead of the controller;
+    3. the command is held (zero-order hold) over the frame; n_sub RK4 substeps integrate the
+       plant, with the wheel model and the external torque evaluated at each substep start.
+
+Why numba: Python's per-call overhead (about 1 us per numpy call, tens per RK4 substep)
+caps a per-step loop of small numpy calls at a few hundred simulated seconds per wall-second.
+The whole loop is therefore one ``njit`` kernel (``parallel`` over batch members, cached on
+disk so a second process pays no compilation), built from the same single-member model
+kernels that the rest of the package calls (adcs.attitude, adcs.dynamics,
+adcs.actuators.reaction_wheel). There is no second, slow implementation of any model.
+
+Everything is recorded on the frame grid (T = n_frames + 1 samples, the last one at the end
+of the run); commands and the frame-mean delivered wheel torque of the last sample are those
+the flight software would issue there (they are not applied).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit, prange
+
+from adcs.actuators.reaction_wheel import WheelDrive, wheel_motor_torque_into
+from adcs.attitude import error_quaternion_into
+from adcs.dynamics import RigidBodyWheels, rk4_step_into
+
+CONTROLLER_PD = 0
+CONTROLLER_OPEN_LOOP = 1
+
+
+class BatchInputs(NamedTuple):
+    """Everything the kernel reads; leading axis N (members) on per-member arrays. SI units."""
+
+    x0: np.ndarray  # (N, 7 + W) initial [omega_b, q_bi, Omega]
+    inertia_b: np.ndarray  # (N, 3, 3)
+    inertia_s_inv_b: np.ndarray  # (N, 3, 3)
+    wheel_axes_b: np.ndarray  # (N, W, 3)
+    rotor_inertia: np.ndarray  # (N, W)
+    viscous_damping: np.ndarray  # (N, W)
+    max_torque: np.ndarray  # (N, W) N m
+    max_speed: np.ndarray  # (N, W) rad/s
+    friction_compensation: np.ndarray  # (N, W) 1.0 or 0.0 (adcs.actuators.reaction_wheel)
+    kd: np.ndarray  # (N, 3) N m s
+    kp: np.ndarray  # (N, 3) N m
+    wheel_from_body: np.ndarray  # (N, W, 3) tau_cmd = W u_b
+    target_times: np.ndarray  # (K,) s, ascending
+    target_q_ti: np.ndarray  # (N, K, 4)
+    command_times: np.ndarray  # (M,) s, ascending (open loop)
+    command_torque: np.ndarray  # (N, M, W) N m (open loop)
+    ext_torque_times: np.ndarray  # (E,) s, ascending
+    ext_torque_b: np.ndarray  # (N, E, 3) N m, piecewise constant
+    controller: int  # CONTROLLER_PD or CONTROLLER_OPEN_LOOP
+    frame_s: float
+    n_frames: int
+    n_sub: int
+
+
+class BatchRecord(NamedTuple):
+    """Arrays the kernel fills, (N, T, ...) with T = n_frames + 1."""
+
+    omega_b: np.ndarray  # (N, T, 3) rad/s
+    q_bi: np.ndarray  # (N, T, 4)
+    wheel_speed: np.ndarray  # (N, T, W) rad/s relative to the body
+    q_ti: np.ndarray  # (N, T, 4) target attitude in force
+    q_bt: np.ndarray  # (N, T, 4) error quaternion seen by the flight software
+    torque_demand_b: np.ndarray  # (N, T, 3) N m, u_b
+    wheel_torque_cmd: np.ndarray  # (N, T, W) N m
+    wheel_torque_motor: np.ndarray  # (N, T, W) N m, frame mean of the delivered motor torque
+    ext_torque_b: np.ndarray  # (N, T, 3) N m at the frame start
+
+
+def allocate_record(n_members, n_frames, n_wheels):
+    """Zeroed output arrays for a batch."""
+    t = n_frames + 1
+    return BatchRecord(
+        omega_b=np.zeros((n_members, t, 3)),
+        q_bi=np.zeros((n_members, t, 4)),
+        wheel_speed=np.zeros((n_members, t, n_wheels)),
+        q_ti=np.zeros((n_members, t, 4)),
+        q_bt=np.zeros((n_members, t, 4)),
+        torque_demand_b=np.zeros((n_members, t, 3)),
+        wheel_torque_cmd=np.zeros((n_members, t, n_wheels)),
+        wheel_torque_motor=np.zeros((n_members, t, n_wheels)),
+        ext_torque_b=np.zeros((n_members, t, 3)),
+    )
+
+
+@njit(cache=True)
+def _schedule_index(times, t, index):
+    """Advance ``index`` to the last entry with times[index] <= t (-1 before the first)."""
+    while index + 1 < times.shape[0] and times[index + 1] <= t + 1e-9:
+        index += 1
+    return index
+
+
+@njit(cache=True)
+def _fly_member(b, inp, rec):
+    n_wheels = inp.rotor_inertia.shape[1]
+    n_state = 7 + n_wheels
+    plant = RigidBodyWheels(
+        inp.inertia_b[b],
+        inp.inertia_s_inv_b[b],
+        inp.wheel_axes_b[b],
+        inp.rotor_inertia[b],
+        inp.viscous_damping[b],
+    )
+    drive = WheelDrive(inp.max_torque[b], inp.max_speed[b], inp.viscous_damping[b], inp.friction_compensation[b])
+    x = inp.x0[b].copy()
+    x_next = np.empty(n_state)
+    work = np.empty((5, n_state))
+    q_hold = x[3:7].copy()  # target before the first scheduled one: hold the initial attitude
+    q_bt = np.empty(4)
+    u_b = np.zeros(3)
+    tau_cmd = np.zeros(n_wheels)
+    tau_motor = np.zeros(n_wheels)
+    tau_sum = np.zeros(n_wheels)
+    tau_ext = np.zeros(3)
+    i_target = -1
+    i_command = -1
+    i_ext = -1
+    dt = inp.frame_s / inp.n_sub
+    for k in range(inp.n_frames + 1):
+        t_k = k * inp.frame_s
+        # 1. record the truth
+        rec.omega_b[b, k] = x[0:3]
+        rec.q_bi[b, k] = x[3:7]
+        rec.wheel_speed[b, k] = x[7:]
+        # 2. flight software
+        i_target = _schedule_index(inp.target_times, t_k, i_target)
+        q_ti = q_hold if i_target < 0 else inp.target_q_ti[b, i_target]
+        error_quaternion_into(x[3:7], q_ti, q_bt)
+        if inp.controller == CONTROLLER_PD:
+            for r in range(3):
+                u_b[r] = -(inp.kd[b, r] * x[r] + inp.kp[b, r] * q_bt[r])
+            for i in range(n_wheels):
+                tau_cmd[i] = (
+                    inp.wheel_from_body[b, i, 0] * u_b[0]
+                    + inp.wheel_from_body[b, i, 1] * u_b[1]
+                    + inp.wheel_from_body[b, i, 2] * u_b[2]
+                )
+        else:
+            i_command = _schedule_index(inp.command_times, t_k, i_command)
+            for i in range(n_wheels):
+                tau_cmd[i] = 0.0 if i_command < 0 else inp.command_torque[b, i_command, i]
+            for r in range(3):
+                u_b[r] = 0.0
+                for i in range(n_wheels):
+                    u_b[r] -= inp.wheel_axes_b[b, i, r] * tau_cmd[i]
+        rec.q_ti[b, k] = q_ti
+        rec.q_bt[b, k] = q_bt
+        rec.torque_demand_b[b, k] = u_b
+        rec.wheel_torque_cmd[b, k] = tau_cmd
+        # 3. plant over the frame
+        tau_sum[:] = 0.0
+        for s in range(inp.n_sub):
+            t_s = t_k + s * dt
+            i_ext = _schedule_index(inp.ext_torque_times, t_s, i_ext)
+            for r in range(3):
+                tau_ext[r] = 0.0 if i_ext < 0 else inp.ext_torque_b[b, i_ext, r]
+            if s == 0:
+                rec.ext_torque_b[b, k] = tau_ext
+            wheel_motor_torque_into(tau_cmd, x[7:], drive, tau_motor)
+            tau_sum += tau_motor
+            if k == inp.n_frames:
+                continue  # the last sample closes the run: nothing is integrated past it
+            rk4_step_into(x, dt, tau_motor, tau_ext, plant, work, x_next)
+            x[:] = x_next
+        rec.wheel_torque_motor[b, k] = tau_sum / inp.n_sub
+
+
+@njit(cache=True, parallel=True)
+def _fly_batch(inp, rec):
+    for b in prange(inp.x0.shape[0]):
+        _fly_member(b, inp, rec)
+
+
+def fly(inputs: BatchInputs) -> BatchRecord:
+    """Fly every member of the batch; returns the recorded arrays."""
+    n_members, n_state = inputs.x0.shape
+    record = allocate_record(n_members, inputs.n_frames, n_state - 7)
+    _fly_batch(inputs, record)
+    return record

@@ -1,0 +1,35 @@
+"""junit.xml: one testcase per requirement per scenario, for CI dashboards.
+
+fail -> <failure>, error -> <error>, untested -> <skipped> (and still counted as not passing
+by the CLI's exit code); the message carries value, limit and margin.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+from verify.report.matrix import describe
+
+
+def junit_document(runs: list[dict]) -> bytes:
+    suites = ET.Element("testsuites", name="adcs-verify")
+    for run in runs:
+        verdicts = run["verdicts"]
+        suite = ET.SubElement(
+            suites,
+            "testsuite",
+            name=run["scenario"],
+            tests=str(len(verdicts)),
+            failures=str(sum(v.verdict == "fail" for v in verdicts)),
+            errors=str(sum(v.verdict == "error" for v in verdicts)),
+            skipped=str(sum(v.verdict == "untested" for v in verdicts)),
+        )
+        for v in verdicts:
+            case = ET.SubElement(suite, "testcase", classname=run["scenario"], name=f"{v.id}: {v.text}")
+            tag = {"fail": "failure", "error": "error", "untested": "skipped"}.get(v.verdict)
+            if tag:
+                ET.SubElement(case, tag, message=describe(v), type=v.verdict).text = v.note or describe(v)
+            else:
+                ET.SubElement(case, "system-out").text = describe(v)
+    ET.indent(suites)
+    return ET.tostring(suites, encoding="utf-8", xml_declaration=True)
