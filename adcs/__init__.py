@@ -2,7 +2,11 @@
 
 from importlib.metadata import PackageNotFoundError, version as _version
 
+from adcs._jit_cache import configure_numba_cache
+
 try:
     __version__ = _version("adcs-verify")
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0+unknown"
+
+configure_numba_cache()

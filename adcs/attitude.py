@@ -94,7 +94,7 @@ def quat_to_matrix_into(q, out):
     out[2, 2] = d + 2.0 * e3 * e3
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")  # IEEE x/0 -> inf, 0/0 -> nan (documented), not ZeroDivisionError
 def matrix_to_quat_grubin_into(C, out):
     """Grubin extraction (reference section 6, step 5), the branch eta >= 0:
 

@@ -111,7 +111,7 @@ def state_derivative_into(x, tau_motor, tau_ext_b, plant, out):
         out[7 + i] = tau_w / plant.rotor_inertia[i] - (axes[i, 0] * d0 + axes[i, 1] * d1 + axes[i, 2] * d2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rk4_step_into(x, dt, tau_motor, tau_ext_b, plant, work, x_next):
     """One classical RK4 step of length dt; quaternion renormalised afterwards.
 

@@ -12,8 +12,12 @@ from adcs.attitude import principal_angle, quat_to_matrix
 from adcs.config.build import BuiltScenario, build
 from adcs.config.loader import load_model
 from adcs.config.scenario_schema import Scenario
-from adcs.signals import Channel, Signals, pointing_error, target_change_events
+from adcs.signals import Channel, Event, Signals, pointing_error, target_change_events
 from adcs.simulation import BatchRecord, fly
+
+
+#: rows of BatchRecord.disturbance_torque_b (adcs.environment.disturbances)
+DISTURBANCE_NAMES = ("gravity_gradient", "aero", "srp", "magnetic")
 
 
 def load_scenario(path: Path) -> Scenario:
@@ -48,6 +52,25 @@ def record_to_signals(built: BuiltScenario, record: BatchRecord, provenance: dic
         "attitude_error": Channel(principal_angle(record.q_bt), "rad", "-", "principal angle of q_bt"),
         "h_i": Channel(h_i, "N m s", "inertial", "total angular momentum (body + wheels)"),
     }
+    env = built.environment
+    if env is not None:
+        shared = lambda a: a[None]  # environment channels are shared by every member: N = 1
+        ch |= {
+            "r_i": Channel(shared(env.r_i_m), "m", "inertial (TEME)", "orbit position"),
+            "v_i": Channel(shared(env.v_i_m_s), "m/s", "inertial (TEME)", "orbit velocity"),
+            "b_i": Channel(shared(env.b_i_t), "T", "inertial (TEME)", "geomagnetic field (IGRF-14)"),
+            "sun_i": Channel(shared(env.sun_i), "1", "inertial (TEME)", "unit vector Earth -> sun"),
+            "sunlit_fraction": Channel(shared(env.sunlit_fraction), "1", "-", "1 full sun, 0 umbra"),
+            "density": Channel(shared(env.rho_kg_m3), "kg/m^3", "-", "atmospheric density"),
+            "latitude": Channel(shared(np.deg2rad(env.lat_deg)), "rad", "WGS-84", "geodetic latitude"),
+            "longitude": Channel(shared(np.deg2rad(env.lon_deg)), "rad", "WGS-84", "east longitude"),
+            "altitude": Channel(shared(env.alt_m), "m", "WGS-84", "height above the ellipsoid"),
+            "b_b": Channel(record.b_b_t, "T", "body", "geomagnetic field in the body frame"),
+        }
+        for row, name in enumerate(DISTURBANCE_NAMES):
+            ch[f"torque_{name}_b"] = Channel(
+                record.disturbance_torque_b[:, :, row], "N m", "body", f"{name.replace('_', ' ')} torque"
+            )
     for name, axis in built.body_axes_b.items():
         ch[f"pointing_error_{name}"] = Channel(
             pointing_error(record.q_bt, axis), "rad", "-", f"angle between body axis {name} {axis.tolist()} and its target"
@@ -55,6 +78,10 @@ def record_to_signals(built: BuiltScenario, record: BatchRecord, provenance: dic
     events = target_change_events(
         built.t_s, inp.target_times, inp.target_q_ti[0], inp.x0[0, 3:7], built.body_axes_b
     )
+    if env is not None:
+        for start, end in env.eclipse_windows():
+            events += [Event("eclipse_entry", float(start)), Event("eclipse_exit", float(end))]
+        events.sort(key=lambda e: e.time_s)
     return Signals(t_s=built.t_s, channels=ch, events=events, provenance=provenance)
 
 
@@ -68,4 +95,4 @@ def run_scenario(scenario: Scenario, scenario_path: Path, *, seed: int | None = 
         "seed": scenario.simulation.seed if seed is None else seed,
         "version": adcs.__version__,
     }
-    return built, record_to_signals(built, fly(built.inputs), provenance)
+    return built, record_to_signals(built, fly(built.inputs, built.disturbances), provenance)

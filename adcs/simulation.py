@@ -9,7 +9,10 @@ control frame k (t_k = k T):
        -> wheel torque command tau_cmd = W u_b with W = -pinv(A) (A: wheel axes as columns),
        or an open-loop schedule of wheel torque commands instead of the controller;
     3. the command is held (zero-order hold) over the frame; n_sub RK4 substeps integrate the
-       plant, with the wheel model and the external torque evaluated at each substep start.
+       plant, with the wheel model and the external torque evaluated at each substep start:
+       the scheduled torque plus, when the scenario has an environment, the disturbance
+       torques (adcs.environment.disturbances) from the actual attitude and the environment
+       interpolated linearly between the frame-grid samples precomputed once per run.
 
 Why numba: Python's per-call overhead (about 1 us per numpy call, tens per RK4 substep)
 caps a per-step loop of small numpy calls at a few hundred simulated seconds per wall-second.
@@ -31,8 +34,9 @@ import numpy as np
 from numba import njit, prange
 
 from adcs.actuators.reaction_wheel import WheelDrive, wheel_motor_torque_into
-from adcs.attitude import error_quaternion_into
+from adcs.attitude import error_quaternion_into, quat_to_matrix_into, rotate_into
 from adcs.dynamics import RigidBodyWheels, rk4_step_into
+from adcs.environment.disturbances import DisturbanceParams, disturbance_torques_into, no_disturbances
 
 CONTROLLER_PD = 0
 CONTROLLER_OPEN_LOOP = 1
@@ -59,6 +63,14 @@ class BatchInputs(NamedTuple):
     command_torque: np.ndarray  # (N, M, W) N m (open loop)
     ext_torque_times: np.ndarray  # (E,) s, ascending
     ext_torque_b: np.ndarray  # (N, E, 3) N m, piecewise constant
+    env_on: bool  # False: no orbit, no disturbance torques (the env arrays are then unused)
+    env_r_i_m: np.ndarray  # (T, 3) on the frame grid, shared by every member
+    env_v_i_m_s: np.ndarray  # (T, 3)
+    env_b_i_t: np.ndarray  # (T, 3)
+    env_sun_i: np.ndarray  # (T, 3) unit
+    env_sun_distance_m: np.ndarray  # (T,)
+    env_sunlit_fraction: np.ndarray  # (T,)
+    env_rho_kg_m3: np.ndarray  # (T,)
     controller: int  # CONTROLLER_PD or CONTROLLER_OPEN_LOOP
     frame_s: float
     n_frames: int
@@ -76,7 +88,9 @@ class BatchRecord(NamedTuple):
     torque_demand_b: np.ndarray  # (N, T, 3) N m, u_b
     wheel_torque_cmd: np.ndarray  # (N, T, W) N m
     wheel_torque_motor: np.ndarray  # (N, T, W) N m, frame mean of the delivered motor torque
-    ext_torque_b: np.ndarray  # (N, T, 3) N m at the frame start
+    ext_torque_b: np.ndarray  # (N, T, 3) N m at the frame start: scheduled + disturbances
+    disturbance_torque_b: np.ndarray  # (N, T, 4, 3) N m: gravity gradient, aero, SRP, magnetic
+    b_b_t: np.ndarray  # (N, T, 3) geomagnetic field in the body frame, T
 
 
 def allocate_record(n_members, n_frames, n_wheels):
@@ -92,6 +106,8 @@ def allocate_record(n_members, n_frames, n_wheels):
         wheel_torque_cmd=np.zeros((n_members, t, n_wheels)),
         wheel_torque_motor=np.zeros((n_members, t, n_wheels)),
         ext_torque_b=np.zeros((n_members, t, 3)),
+        disturbance_torque_b=np.zeros((n_members, t, 4, 3)),
+        b_b_t=np.zeros((n_members, t, 3)),
     )
 
 
@@ -103,8 +119,28 @@ def _schedule_index(times, t, index):
     return index
 
 
+@njit(cache=True, inline="always")
+def _environment_torques(inp, k, frac, x, disturbances, env, c_bi, out):
+    """Disturbance torques (4, 3) at frame k + frac from the actual attitude x[3:7]."""
+    k1 = min(k + 1, inp.n_frames)
+    g = 1.0 - frac
+    for r in range(3):
+        env[0, r] = g * inp.env_r_i_m[k, r] + frac * inp.env_r_i_m[k1, r]
+        env[1, r] = g * inp.env_v_i_m_s[k, r] + frac * inp.env_v_i_m_s[k1, r]
+        env[2, r] = g * inp.env_b_i_t[k, r] + frac * inp.env_b_i_t[k1, r]
+        env[3, r] = g * inp.env_sun_i[k, r] + frac * inp.env_sun_i[k1, r]
+    quat_to_matrix_into(x[3:7], c_bi)
+    disturbance_torques_into(
+        c_bi, env[0], env[1], env[2], env[3],
+        g * inp.env_sun_distance_m[k] + frac * inp.env_sun_distance_m[k1],
+        g * inp.env_sunlit_fraction[k] + frac * inp.env_sunlit_fraction[k1],
+        g * inp.env_rho_kg_m3[k] + frac * inp.env_rho_kg_m3[k1],
+        disturbances, out,
+    )
+
+
 @njit(cache=True)
-def _fly_member(b, inp, rec):
+def _fly_member(b, inp, shared_disturbances, rec):
     n_wheels = inp.rotor_inertia.shape[1]
     n_state = 7 + n_wheels
     plant = RigidBodyWheels(
@@ -115,6 +151,14 @@ def _fly_member(b, inp, rec):
         inp.viscous_damping[b],
     )
     drive = WheelDrive(inp.max_torque[b], inp.max_speed[b], inp.viscous_damping[b], inp.friction_compensation[b])
+    d = shared_disturbances
+    disturbances = DisturbanceParams(
+        d.enable_gravity_gradient, d.enable_aero, d.enable_srp, d.enable_magnetic, inp.inertia_b[b],
+        d.panels, d.drag_coefficient, d.reflect_specular, d.reflect_diffuse, d.dipole_b_a_m2,
+    )
+    env = np.empty((4, 3))  # r, v, B, sun at the substep
+    torques = np.zeros((4, 3))
+    c_bi = np.empty((3, 3))
     x = inp.x0[b].copy()
     x_next = np.empty(n_state)
     work = np.empty((5, n_state))
@@ -167,6 +211,13 @@ def _fly_member(b, inp, rec):
             i_ext = _schedule_index(inp.ext_torque_times, t_s, i_ext)
             for r in range(3):
                 tau_ext[r] = 0.0 if i_ext < 0 else inp.ext_torque_b[b, i_ext, r]
+            if inp.env_on:
+                _environment_torques(inp, k, s / inp.n_sub, x, disturbances, env, c_bi, torques)
+                for r in range(3):
+                    tau_ext[r] += torques[0, r] + torques[1, r] + torques[2, r] + torques[3, r]
+                if s == 0:
+                    rec.disturbance_torque_b[b, k] = torques
+                    rotate_into(c_bi, env[2], rec.b_b_t[b, k])
             if s == 0:
                 rec.ext_torque_b[b, k] = tau_ext
             wheel_motor_torque_into(tau_cmd, x[7:], drive, tau_motor)
@@ -179,14 +230,23 @@ def _fly_member(b, inp, rec):
 
 
 @njit(cache=True, parallel=True)
-def _fly_batch(inp, rec):
+def _fly_batch(inp, disturbances, rec):
     for b in prange(inp.x0.shape[0]):
-        _fly_member(b, inp, rec)
+        _fly_member(b, inp, disturbances, rec)
 
 
-def fly(inputs: BatchInputs) -> BatchRecord:
-    """Fly every member of the batch; returns the recorded arrays."""
+def fly(inputs: BatchInputs, disturbances: DisturbanceParams | None = None) -> BatchRecord:
+    """Fly every member of the batch; returns the recorded arrays.
+
+    ``disturbances`` (shared by the batch; each member's own inertia is used for the gravity
+    gradient) is read only when ``inputs.env_on``. It is a separate argument because numba's
+    parallel loop cannot take a NamedTuple nested in another.
+    """
+    if disturbances is None:
+        if inputs.env_on:
+            raise ValueError("inputs.env_on is set: pass the scenario's DisturbanceParams")
+        disturbances = no_disturbances(inputs.inertia_b[0])
     n_members, n_state = inputs.x0.shape
     record = allocate_record(n_members, inputs.n_frames, n_state - 7)
-    _fly_batch(inputs, record)
+    _fly_batch(inputs, disturbances, record)
     return record

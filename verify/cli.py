@@ -18,13 +18,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import adcs
+from adcs._jit_cache import kernel_is_cached
 from adcs.config.loader import ConfigError, load_model, load_yaml, validate
 from adcs.config.scenario_schema import Scenario
 from adcs.run import file_sha256, run_scenario
 from verify.evaluate import evaluate
 from verify.report.junit import junit_document
 from verify.report.matrix import matrix_text
-from verify.report.plots import plot_requirement
+from verify.report.plots import plot_environment, plot_requirement
 from verify.report.results import dumps, results_document
 from verify.requirements import RequirementFile
 
@@ -106,6 +107,8 @@ def _run_dir_names(plans: list[Plan]) -> list[str]:
 def execute(plans: list[Plan], out: Path | None, seed: int | None, log) -> list[dict]:
     """Fly every scenario, evaluate its requirements, write artefacts; returns the runs."""
     runs = []
+    if not kernel_is_cached("simulation._fly_batch"):
+        log("compiling the simulation kernel for this machine (once, about a minute; cached afterwards) ...")
     for plan, dir_name in zip(plans, _run_dir_names(plans)):
         sim = plan.scenario.simulation
         log(f"flying {plan.path} ({sim.duration_s:g} s simulated, step {sim.step_s:g} s) ...")
@@ -133,7 +136,12 @@ def execute(plans: list[Plan], out: Path | None, seed: int | None, log) -> list[
                     lambda p: plot_requirement(v, signals, p, scenario_name=plan.scenario.name),
                     run_dir / f"{safe_id}.png",
                 )
-            log(f"  wrote {run_dir}/ (signals.npz, {len(verdicts)} plot(s))")
+            if "sunlit_fraction" in signals:
+                _replace_from(
+                    lambda p: plot_environment(signals, p, scenario_name=plan.scenario.name),
+                    run_dir / "environment.png",
+                )
+            log(f"  wrote {run_dir}/ (signals.npz, {len(verdicts)} requirement plot(s))")
     return runs
 
 

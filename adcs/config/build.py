@@ -13,10 +13,13 @@ from pathlib import Path
 import numpy as np
 
 from adcs.attitude import quat_from_axis_angle
+from adcs.config.environment_schema import disturbance_params_from_config
 from adcs.config.loader import ConfigError
 from adcs.config.scenario_schema import AttitudeSpec, OpenLoopSpec, PDControllerSpec, Scenario
 from adcs.config.units import DEG, MILLI, RPM
 from adcs.dynamics import make_rigid_body_wheels
+from adcs.environment.disturbances import DisturbanceParams, no_disturbances
+from adcs.environment.precompute import EnvironmentTimeline, precompute_environment
 from adcs.fsw.design import PDDesign, design_pd
 from adcs.simulation import CONTROLLER_OPEN_LOOP, CONTROLLER_PD, BatchInputs
 
@@ -29,6 +32,8 @@ class BuiltScenario:
     design: PDDesign | None
     body_axes_b: dict[str, np.ndarray]
     wheel_bias_momentum_b: np.ndarray
+    environment: EnvironmentTimeline | None
+    disturbances: DisturbanceParams
 
     @property
     def n_members(self) -> int:
@@ -139,6 +144,18 @@ def build(scenario: Scenario, scenario_dir: Path, *, batch_size: int = 1) -> Bui
         a = np.asarray(a, dtype=float)
         return np.ascontiguousarray(np.broadcast_to(a, (batch_size,) + a.shape))
 
+    t_s = np.arange(n_frames + 1) * period
+    if scenario.environment is not None:
+        environment = precompute_environment(scenario.environment, t_s)
+        disturbances = disturbance_params_from_config(scenario.environment.disturbances, plant.inertia_b)
+        env = [environment.r_i_m, environment.v_i_m_s, environment.b_i_t, environment.sun_i,
+               environment.sun_distance_m, environment.sunlit_fraction, environment.rho_kg_m3]
+    else:
+        environment, disturbances = None, no_disturbances(plant.inertia_b)
+        env = [np.zeros((t_s.size, 3))] * 4 + [np.zeros(t_s.size)] * 3
+    # writable copies: numba types read-only arrays separately (it would compile the kernel twice)
+    env = [np.array(a, dtype=float, order="C") for a in env]
+
     inputs = BatchInputs(
         x0=batch(x0),
         inertia_b=batch(plant.inertia_b),
@@ -158,10 +175,21 @@ def build(scenario: Scenario, scenario_dir: Path, *, batch_size: int = 1) -> Bui
         command_torque=batch(command_torque),
         ext_torque_times=np.ascontiguousarray(ext_times, dtype=float),
         ext_torque_b=batch(ext_torque),
+        env_on=environment is not None,
+        env_r_i_m=env[0],
+        env_v_i_m_s=env[1],
+        env_b_i_t=env[2],
+        env_sun_i=env[3],
+        env_sun_distance_m=env[4],
+        env_sunlit_fraction=env[5],
+        env_rho_kg_m3=env[6],
         controller=kind,
         frame_s=float(period),
         n_frames=n_frames,
         n_sub=n_sub,
     )
     axes = {name: np.array(a) / np.linalg.norm(a) for name, a in scenario.body_axes.items()}
-    return BuiltScenario(inputs=inputs, design=design, body_axes_b=axes, wheel_bias_momentum_b=bias_momentum_b)
+    return BuiltScenario(
+        inputs=inputs, design=design, body_axes_b=axes, wheel_bias_momentum_b=bias_momentum_b, environment=environment,
+        disturbances=disturbances,
+    )

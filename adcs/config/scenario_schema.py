@@ -14,6 +14,8 @@ from typing import Annotated, Literal, Union
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from adcs.config.environment_schema import EnvironmentConfig
+
 Vec3 = tuple[float, float, float]
 
 
@@ -184,6 +186,9 @@ class Scenario(Strict):
     flight_software: FlightSoftwareSpec
     targets: list[TargetSpec] = Field(default_factory=list)
     external_torque: list[ExternalTorqueRow] = Field(default_factory=list)
+    environment: EnvironmentConfig | None = Field(
+        None, description="orbit, field, sun, shadow and disturbance torques; absent: free space"
+    )
     simulation: SimulationSpec
     requirements: list[RequirementRef] = Field(default_factory=list)
 

@@ -71,3 +71,70 @@ def plot_requirement(v: Verdict, signals: Signals, path: Path, *, scenario_name:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _shade_eclipses(ax, t_s, sunlit, *, label=True):
+    """Umbra dark, penumbra light, from the sunlit fraction (1 sun, 0 umbra)."""
+    for mask, colour, name in ((sunlit < 1e-9, "0.55", "umbra"), ((sunlit > 1e-9) & (sunlit < 1 - 1e-9), "0.8", "penumbra")):
+        edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(int), 0]))
+        for i, (a, b) in enumerate(zip(edges[::2], edges[1::2])):
+            ax.axvspan(t_s[a], t_s[min(b, t_s.size - 1)], color=colour, alpha=0.5, lw=0, zorder=0,
+                       label=name if (label and i == 0) else None)
+
+
+def plot_environment(signals: Signals, path: Path, *, scenario_name: str, member: int = 0) -> Path:
+    """Disturbance torque magnitudes over the run with eclipses shaded; field, altitude and
+    ground track below. Needs the environment channels (a scenario with an orbit)."""
+    t = signals.t_s
+    sunlit = signals["sunlit_fraction"][0]
+    fig = plt.figure(figsize=(11, 8.5), layout="constrained")
+    grid = fig.add_gridspec(3, 2, height_ratios=[1.4, 1, 1.1])
+    ax = fig.add_subplot(grid[0, :])
+    for name, colour in (("gravity_gradient", "tab:blue"), ("aero", "tab:orange"), ("srp", "tab:green"), ("magnetic", "tab:red")):
+        mag = np.linalg.norm(signals[f"torque_{name}_b"][member], axis=-1)
+        if np.any(mag > 0):
+            ax.semilogy(t, mag * 1e6, color=colour, lw=1.2, label=f"{name.replace('_', ' ')} (max {mag.max() * 1e6:.3g} uN m)")
+    _shade_eclipses(ax, t, sunlit)
+    ax.set_ylabel("|torque| [uN m]")
+    ax.set_title(f"{scenario_name}: disturbance torques in the body frame (eclipses shaded)", fontsize=10)
+    ax.legend(loc="lower right", fontsize=8, ncol=3)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.set_xlim(t[0], t[-1])
+
+    ax_b = fig.add_subplot(grid[1, :], sharex=ax)
+    ax_b.plot(t, np.linalg.norm(signals["b_i"][0], axis=-1) * 1e6, color="tab:purple", lw=1.2, label="|B| IGRF-14")
+    ax_b.set_ylabel("|B| [uT]")
+    ax_alt = ax_b.twinx()
+    ax_alt.plot(t, signals["altitude"][0] / 1e3, color="0.3", lw=1.0, ls="--", label="altitude")
+    ax_alt.set_ylabel("altitude [km]")
+    _shade_eclipses(ax_b, t, sunlit, label=False)
+    ax_b.set_xlabel("time [s]")
+    ax_b.grid(True, alpha=0.3)
+    lines = ax_b.get_legend_handles_labels()[0] + ax_alt.get_legend_handles_labels()[0]
+    ax_b.legend(lines, [l.get_label() for l in lines], loc="upper right", fontsize=8)
+
+    ax_g = fig.add_subplot(grid[2, 0])
+    lat, lon = np.rad2deg(signals["latitude"][0]), np.rad2deg(signals["longitude"][0])
+    ax_g.scatter(lon, lat, c=np.where(sunlit > 0.5, "gold", "midnightblue"), s=2)
+    ax_g.set_xlim(-180, 180)
+    ax_g.set_ylim(-90, 90)
+    ax_g.set_xlabel("longitude [deg]")
+    ax_g.set_ylabel("latitude [deg]")
+    ax_g.set_title("ground track (gold: sunlit, blue: eclipse)", fontsize=9)
+    ax_g.grid(True, alpha=0.3)
+
+    ax_p = fig.add_subplot(grid[2, 1])
+    for name, style in (("thruster", "tab:blue"), ("gps_antenna", "tab:gray")):
+        key = f"pointing_error_{name}"
+        if key in signals:
+            ax_p.semilogy(t, np.maximum(np.rad2deg(signals[key][member]), 1e-6), color=style, lw=1.0, label=key)
+    _shade_eclipses(ax_p, t, sunlit, label=False)
+    ax_p.set_xlabel("time [s]")
+    ax_p.set_ylabel("pointing error [deg]")
+    ax_p.set_title("pointing errors", fontsize=9)
+    ax_p.grid(True, which="both", alpha=0.3)
+    if ax_p.get_legend_handles_labels()[0]:
+        ax_p.legend(fontsize=8)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

@@ -1,0 +1,87 @@
+# CanX-4&5 in CanX-2's orbit for one orbit with every environment torque on: the AC.16 slew
+# must still settle in time, and the run's environment plot shows each torque over the orbit.
+# Sources: GNB ADCS reference sections 1, 3, 5, 7, 9. ASSUMPTION marks every figure the source
+# does not give, with the reason.
+name: canx45_disturbed_orbit
+description: >
+  One orbit (5,800 s) of CanX-2's orbit (2024 TLE) with gravity-gradient, aerodynamic, solar
+  radiation pressure and residual-dipole torques computed from the actual attitude; a 90 deg
+  slew of the thruster axis at t = 600 s; PD controller, truth estimator.
+
+spacecraft:
+  name: CanX-4&5
+  mass_kg: 6.5          # ASSUMPTION: the source says "under 7 kg" for the GNB bus
+  # ASSUMPTION: the source gives no inertia. A 7 kg, 20 cm uniform cube has ~0.047 kg m^2 per
+  # axis (reference section 1); the diagonal is spread +-10 % and products of inertia of
+  # 1-3 % added for a non-uniform bus, so that no body axis is principal. Rotors included.
+  inertia_kg_m2:
+    - [0.0470, 0.0012, -0.0008]
+    - [0.0012, 0.0520, 0.0015]
+    - [-0.0008, 0.0015, 0.0430]
+  wheels:               # three orthogonal wheels (reference section 5)
+    - &wheel
+      axis_b: [1, 0, 0]
+      rotor_inertia_kg_m2: 5.16e-5      # reference section 5
+      # ASSUMPTION: the source gives no maximum torque or speed. 2 mN m and 6000 rpm
+      # (5.16e-5 kg m^2 x 628 rad/s = 32 mN m s) are typical of a 30 mN m s nanosatellite wheel.
+      max_torque_mn_m: 2.0
+      max_speed_rpm: 6000
+      bias_speed_rad_s: 25.0            # CanX-4&5 bias (reference sections 1 and 7)
+      # ASSUMPTION: the source gives the coast-down method, not B; 1e-7 N m s/rad gives a
+      # coast-down time constant J/B of 516 s.
+      viscous_damping_n_m_s: 1.0e-7
+    - {<<: *wheel, axis_b: [0, 1, 0]}
+    - {<<: *wheel, axis_b: [0, 0, 1]}
+
+body_axes:
+  thruster: [1, 0, 0]     # +X face carries the thrusters (reference section 1)
+  gps_antenna: [0, 1, 0]  # +Y face carries the GPS antenna
+
+initial:
+  attitude: {quaternion: [0, 0, 0, 1]}
+  rate_deg_s: [0, 0, 0]
+  wheel_speed_rad_s: bias
+
+flight_software:
+  control_period_s: 1.0   # the GNB flight software runs at 1 Hz (reference section 2)
+  estimator: truth        # sensors and the EKF come later
+  controller:
+    type: pd              # CanX-4&5 uses PD (reference section 7)
+    # DESIGN CHOICE: the specification is 2 % settling <= 50 s with 5 % overshoot. Designed
+    # for exactly 50 s, the 90 deg slew settles in ~55 s: the rule Ts = 4/(zeta wn) is 3.4 %
+    # optimistic at zeta = 0.69 and the 25 rad/s wheel bias (gyric coupling |h|/I = 0.027
+    # rad/s, a quarter of wn) slows the slowest closed-loop mode (design report). The design
+    # spec therefore carries margin against the requirement.
+    settling_time_s: 40.0
+    overshoot_pct: 5.0
+    axis_spread: 0.05     # axes designed for Ts, 0.95 Ts, 0.90 Ts to avoid repeated poles
+
+targets:
+  - time_s: 600.0
+    attitude: {axis: [0, 0.6, 0.8], angle_deg: 90}
+
+environment:
+  orbit:
+    # All GNB simulations flew CanX-2's orbit (reference section 3). The 2017 set is closest
+    # to the source's era, but at its epoch the sun is 67 deg out of the orbit plane and the
+    # orbit has no eclipse for four months; the 2024 set at its epoch has beta = 45 deg and a
+    # 30 min eclipse per orbit, near the source's "eclipses up to about 35 min".
+    tle_name: CANX-2 (2024
+  shadow: {model: conical}
+  disturbances:
+    # Defaults sized for the GNB bus (adcs/config/environment_schema.py states each):
+    # a 0.20 m cube, geometric centre [5, 3, 2] mm from the centre of mass, Cd 2.2,
+    # reflectivities 0.1 specular / 0.1 diffuse, residual dipole 1e-3 A m^2 per axis.
+    gravity_gradient: {enabled: true}
+    aero: {enabled: true}
+    srp: {enabled: true}
+    magnetic: {enabled: true}
+
+simulation:
+  duration_s: 5800     # one orbit (96.2 min)
+  step_s: 0.1             # RK4 substep inside each 1 s control frame
+  seed: 1
+
+requirements:
+  - file: ../requirements/canx45.yaml
+    ids: [AC.16]

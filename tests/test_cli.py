@@ -1,0 +1,109 @@
+"""The product contract, end to end through the CLI: exit codes, messages, artefacts."""
+
+import json
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from adcs.signals import Signals
+from verify.cli import main
+
+SLEW = "canx45_slew90.yaml"
+
+
+def test_bundled_slew_passes_and_writes_artefacts(root, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main([str(root / "scenarios" / SLEW), "--out", str(out)]) == 0
+    assert "AC.16" in capsys.readouterr().out
+    results = json.loads((out / "results.json").read_text())
+    assert set(results["tool"]) == {"name", "version"}
+    run = results["runs"][0]
+    assert {"scenario", "scenario_sha256", "seed", "requirements"} <= set(run)
+    ac16 = run["requirements"][0]
+    assert {"id", "verdict", "value", "limit", "unit", "margin"} <= set(ac16)
+    assert ac16["verdict"] == "pass" and ac16["value"] <= 50.0 and ac16["margin"] == 50.0 - ac16["value"]
+    # an honest pass: the error really is inside 2 % of the slew after the settling time
+    signals = Signals.load(out / "canx45_slew90" / "signals.npz")
+    event = signals.events_of("target_change")[0]
+    err = signals["pointing_error_thruster"][0]
+    after = signals.t_s >= event.time_s + ac16["value"]
+    assert np.all(err[after] <= 0.02 * event.steps["pointing_error_thruster"])
+    assert event.steps["pointing_error_thruster"] == pytest.approx(np.pi / 2, rel=1e-12)
+    assert err[signals.t_s == event.time_s + ac16["value"] - 1.0] > 0.02 * np.pi / 2
+    suite = ET.parse(out / "junit.xml").getroot().find("testsuite")
+    assert suite.get("tests") == "1" and suite.get("failures") == "0"
+    assert (out / "canx45_slew90" / "AC.16.png").stat().st_size > 10_000
+
+
+def test_a_20_s_limit_fails_with_negative_margin(scenario_variant, tmp_path):
+    def tighten(reqs):
+        reqs["requirements"][0]["limit"]["value"] = 20
+
+    path = scenario_variant(SLEW, edit_requirements=tighten)
+    out = tmp_path / "out"
+    assert main([str(path), "--out", str(out)]) == 1
+    verdict = json.loads((out / "results.json").read_text())["runs"][0]["requirements"][0]
+    assert verdict["verdict"] == "fail" and verdict["margin"] < 0
+    failure = ET.parse(out / "junit.xml").getroot().find("testsuite/testcase/failure")
+    assert failure is not None and "margin" in failure.get("message")
+
+
+def test_malformed_scenario_exits_2_naming_file_line_and_field(root, tmp_path, capsys):
+    text = (root / "scenarios" / SLEW).read_text().replace("mass_kg: 6.5", "mass_kg: heavy")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text)
+    line = 1 + text.splitlines().index(next(l for l in text.splitlines() if "mass_kg: heavy" in l))
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "results.json").write_text("previous results")
+    assert main([str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}:{line}:" in err and "spacecraft.mass_kg" in err and "expected a number" in err
+    assert "Traceback" not in err
+    assert (out / "results.json").read_text() == "previous results"  # nothing written is lost
+
+
+def test_unknown_key_and_unknown_requirement_id_are_bad_input(scenario_variant, capsys):
+    def typo(s):
+        s["spacecraft"]["intertia"] = s["spacecraft"].pop("inertia_kg_m2")
+
+    assert main([str(scenario_variant(SLEW, edit_scenario=typo))]) == 2
+    assert "unknown field 'intertia'" in capsys.readouterr().err
+
+    def missing_id(s):
+        s["requirements"][0]["ids"] = ["AC.99"]
+
+    assert main([str(scenario_variant(SLEW, edit_scenario=missing_id))]) == 2
+    assert "AC.99" in capsys.readouterr().err
+
+
+def test_no_target_change_is_untested_and_exits_1(scenario_variant, tmp_path):
+    path = scenario_variant(SLEW, edit_scenario=lambda s: s.update(targets=[]))
+    out = tmp_path / "out"
+    assert main([str(path), "--out", str(out)]) == 1
+    assert json.loads((out / "results.json").read_text())["runs"][0]["requirements"][0]["verdict"] == "untested"
+
+
+def test_same_scenario_and_seed_give_bit_identical_signals(root, tmp_path):
+    for name in ("a", "b"):
+        assert main([str(root / "scenarios" / SLEW), "--out", str(tmp_path / name), "--seed", "7"]) == 0
+    a = Signals.load(tmp_path / "a" / "canx45_slew90" / "signals.npz")
+    b = Signals.load(tmp_path / "b" / "canx45_slew90" / "signals.npz")
+    assert a.provenance == b.provenance and a.provenance["seed"] == 7
+    for name in a.channels:
+        assert np.array_equal(a[name], b[name]), name
+
+
+def test_console_script_usage_error_exits_2():
+    done = subprocess.run([sys.executable, "-m", "verify.cli"], capture_output=True, text=True)
+    assert done.returncode == 2 and "usage" in done.stderr
+
+
+def test_yaml_syntax_error_exits_2_with_line(tmp_path, capsys):
+    bad = tmp_path / "broken.yaml"
+    bad.write_text("name: x\nspacecraft: [1, 2\n")
+    assert main([str(bad)]) == 2
+    assert f"{bad}:" in capsys.readouterr().err

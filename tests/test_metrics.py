@@ -1,0 +1,101 @@
+"""Metrics and verdict rules against closed forms."""
+
+import numpy as np
+import pytest
+
+from adcs.signals import Channel, Event, Signals
+from verify import metrics
+from verify.evaluate import evaluate
+from verify.requirements import SettlingTime, WindowMetric
+from verify.verdicts import compare
+
+
+def test_settling_time_of_an_exponential_matches_tau_ln_50():
+    # x = exp(-t / tau) enters the 2 % band at tau ln 50 and stays: 10 ln 50 = 39.12 s,
+    # resolved to the next 1 s sample (40 s).
+    t = np.arange(0.0, 200.0, 1.0)
+    result = metrics.settling_time(t, np.exp(-t / 10.0), 0.0, 199.0, 0.02)
+    assert result.settled
+    assert result.time_s == np.ceil(10.0 * np.log(50.0))
+
+
+def test_settling_ignores_an_early_entry_that_leaves_the_band_again():
+    # a damped oscillation crosses zero early; the settling time is the last exit
+    t = np.arange(0.0, 300.0, 0.5)
+    x = np.exp(-t / 30.0) * np.cos(0.3 * t)
+    result = metrics.settling_time(t, x, 0.0, t[-1], 0.02)
+    last_out = t[np.nonzero(np.abs(x) > 0.02)[0][-1]]
+    assert result.time_s == last_out + 0.5
+    assert result.time_s > 30.0 * np.log(50.0) - 20.0  # not the first zero crossing (~5 s)
+
+
+def test_not_settled_when_the_last_sample_is_outside_the_band():
+    t = np.arange(0.0, 10.0)
+    assert not metrics.settling_time(t, np.ones_like(t), 0.0, 9.0, 0.02).settled
+
+
+def test_rms_and_max_of_a_sine():
+    t = np.linspace(0.0, 100.0, 100001)
+    x = 3.0 * np.sin(2 * np.pi * t / 10.0)
+    values = metrics.window_values(t, x, 0.0, 100.0)
+    assert metrics.rms(values) == pytest.approx(3.0 / np.sqrt(2.0), rel=1e-4)
+    assert metrics.maximum(values) == pytest.approx(3.0, rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    "value, comparison, verdict, margin",
+    [(42.0, "<=", "pass", 8.0), (50.0, "<=", "pass", 0.0), (50.0, "<", "fail", 0.0), (55.0, "<=", "fail", -5.0), (3.0, ">=", "fail", -2.0)],
+)
+def test_compare_gives_signed_margins(value, comparison, verdict, margin):
+    assert compare(value, comparison, 50.0 if comparison != ">=" else 5.0) == (verdict, margin)
+
+
+def _signals(x, events):
+    t = np.arange(x.size, dtype=float)
+    return Signals(t_s=t, channels={"err": Channel(x[None], "rad", "-", "")}, events=events, provenance={})
+
+
+def _settling(limit_s=50.0):
+    return SettlingTime(
+        id="R", text="", applies_to=["S"], metric="settling_time", signal="err",
+        limit={"value": limit_s, "unit": "s"},
+    )
+
+
+def test_settling_requirement_without_trigger_is_untested_not_pass():
+    v = evaluate(_settling(), _signals(np.zeros(100), []))
+    assert v.verdict == "untested" and v.value is None
+
+
+def test_settling_requirement_on_missing_signal_is_error():
+    req = _settling().model_copy(update={"signal": "nope"})
+    v = evaluate(req, _signals(np.zeros(100), [Event("target_change", 10.0, {"nope": 1.0})]))
+    assert v.verdict == "error" and "nope" in v.note
+
+
+def test_run_too_short_to_decide_is_untested_and_a_long_unsettled_run_fails():
+    x = np.ones(30)  # never settles
+    short = evaluate(_settling(50.0), _signals(x, [Event("target_change", 0.0, {"err": 1.0})]))
+    assert short.verdict == "untested"
+    x = np.ones(100)
+    long = evaluate(_settling(50.0), _signals(x, [Event("target_change", 0.0, {"err": 1.0})]))
+    assert long.verdict == "fail" and long.value == 99.0 and "lower bound" in long.note
+
+
+def test_non_finite_signal_is_error():
+    x = np.zeros(100)
+    x[50] = np.nan
+    v = evaluate(_settling(), _signals(x, [Event("target_change", 0.0, {"err": 1.0})]))
+    assert v.verdict == "error"
+
+
+def test_window_metric_converts_units_and_outside_window_is_untested():
+    x = np.full(100, np.deg2rad(2.0))
+    req = WindowMetric(
+        id="R", text="", applies_to=["S"], metric="max", signal="err", limit={"value": 5.0, "unit": "deg"},
+        window={"start_s": 10.0},
+    )
+    v = evaluate(req, _signals(x, []))
+    assert v.verdict == "pass" and v.value == pytest.approx(2.0) and v.margin == pytest.approx(3.0)
+    late = req.model_copy(update={"window": req.window.model_copy(update={"start_s": 500.0})})
+    assert evaluate(late, _signals(x, [])).verdict == "untested"
