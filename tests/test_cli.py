@@ -107,3 +107,53 @@ def test_yaml_syntax_error_exits_2_with_line(tmp_path, capsys):
     bad.write_text("name: x\nspacecraft: [1, 2\n")
     assert main([str(bad)]) == 2
     assert f"{bad}:" in capsys.readouterr().err
+
+
+def _open_loop(scenario, source):
+    scenario["flight_software"]["controller"] = {"type": "open_loop", **source}
+    scenario["requirements"] = []
+    scenario["targets"] = []
+
+
+def test_open_loop_csv_replays_the_same_commands_as_inline_rows(scenario_variant, tmp_path):
+    from adcs.config.build import build
+    from adcs.run import load_scenario, run_scenario
+
+    rows = [(0.0, [0.5, -0.2, 0.1]), (20.0, [-0.5, 0.2, 0.0]), (40.0, [0.0, 0.0, 0.0])]
+    inline = scenario_variant(
+        SLEW, edit_scenario=lambda s: _open_loop(s, {"wheel_torque_commands": [{"time_s": t, "wheel_torque_mn_m": v} for t, v in rows]})
+    )
+    inline_signals = run_scenario(load_scenario(inline), inline)[1]
+    csv_path = inline.parent / "commands.csv"
+    csv_path.write_text("time_s,w1_mn_m,w2_mn_m,w3_mn_m\n" + "".join(f"{t},{','.join(map(str, v))}\n" for t, v in rows))
+    replay = scenario_variant(SLEW, edit_scenario=lambda s: _open_loop(s, {"csv": "commands.csv"}))
+    replay_signals = run_scenario(load_scenario(replay), replay)[1]
+    assert np.array_equal(inline_signals["q_bi"], replay_signals["q_bi"])
+    cmd = replay_signals["wheel_torque_cmd"][0]
+    assert np.allclose(cmd[5], [0.5e-3, -0.2e-3, 0.1e-3]) and np.allclose(cmd[25], [-0.5e-3, 0.2e-3, 0.0])
+    # the body feels minus the wheel torques: total momentum stays put in inertial space, to
+    # the RK4 error: 0.5 mN m for 20 s spins the body to ~0.2 rad/s, (w h)^5 / 120 ~ 3.5e-11
+    # per 0.1 s substep over 1500 substeps bounds the drift near 5e-8 (measured 5.8e-9).
+    h_i = replay_signals["h_i"][0]
+    assert np.abs(h_i - h_i[0]).max() < 1e-7 * np.abs(h_i).max()
+
+    csv_path.write_text("time_s,w1,w2,w3\n0,1,2,3\n10,1,two,3\n")
+    with pytest.raises(Exception) as info:
+        build(load_scenario(replay), replay.parent)
+    assert "commands.csv" in str(info.value) and ":3" in str(info.value)
+
+
+def test_corrupted_tle_checksum_exits_2_naming_the_tle_line(root, tmp_path, capsys):
+    text = (root / "scenarios" / "canx45_disturbed_orbit.yaml").read_text()
+    line1 = "1 32790U 08021H   24244.87606713  .00010443  00000+0  92429-3 0  9996"
+    line2 = "2 32790  97.7736 208.3416 0014074  84.6385 275.6441 14.96391346886609"
+    bad_line1 = line1[:-1] + "1"  # wrong checksum digit
+    text = text.replace("    tle_name: CANX-2 (2024\n", f'    tle:\n      - "{bad_line1}"\n      - "{line2}"\n')
+    bad = tmp_path / "bad_tle.yaml"
+    bad.write_text(text)
+    (tmp_path / "requirements").mkdir()
+    (tmp_path / "requirements" / "canx45.yaml").write_text((root / "requirements" / "canx45.yaml").read_text())
+    bad.write_text(text.replace("../requirements/canx45.yaml", "requirements/canx45.yaml"))
+    assert main([str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}:" in err and "environment.orbit.tle" in err and "line 1" in err and "checksum" in err

@@ -39,7 +39,7 @@ class WheelDrive(NamedTuple):
     friction_compensation: np.ndarray  # 1.0: the torque loop supplies B Omega; 0.0: bare motor
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wheel_motor_torque_into(tau_cmd_n_m, speed_rad_s, wheels, out):
     """Delivered motor torque per wheel (N m) for commanded torques and current speeds."""
     for i in range(tau_cmd_n_m.shape[0]):

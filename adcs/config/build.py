@@ -141,8 +141,10 @@ def build(scenario: Scenario, scenario_dir: Path, *, batch_size: int = 1) -> Bui
         ext_times, ext_torque = np.array([0.0]), np.zeros((1, 3))
 
     def batch(a):
+        """A writable (N, ...) copy: callers replace member rows, and numba compiles read-only
+        arrays as a separate type."""
         a = np.asarray(a, dtype=float)
-        return np.ascontiguousarray(np.broadcast_to(a, (batch_size,) + a.shape))
+        return np.array(np.broadcast_to(a, (batch_size,) + a.shape))
 
     t_s = np.arange(n_frames + 1) * period
     if scenario.environment is not None:
