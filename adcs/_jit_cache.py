@@ -35,8 +35,12 @@ def configure_numba_cache() -> None:
 
 
 def kernel_is_cached(qualified_name: str) -> bool:
-    """Whether numba has an on-disk index for ``module.function`` (e.g. 'simulation._fly_batch')."""
+    """Whether numba has an on-disk index for ``module.function`` of this package (e.g.
+    'simulation._fly_batch'), in the subdirectory numba files this checkout's sources under."""
     import numba.core.config as numba_config
+    from numba.core.caching import _CacheLocator
 
-    root = Path(numba_config.CACHE_DIR or Path(__file__).resolve().parent)
-    return root.is_dir() and any(root.rglob(f"{qualified_name}-*.nbi"))
+    module = qualified_name.split(".")[0]
+    source = Path(__file__).resolve().parent / f"{module}.py"
+    root = Path(numba_config.CACHE_DIR) / _CacheLocator.get_suitable_cache_subpath(str(source))
+    return root.is_dir() and any(root.glob(f"{qualified_name}-*.nbi"))
