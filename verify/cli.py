@@ -163,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             plans.append(prepare(path))
         except ConfigError as err:
-            problems.append(str(err))
+            problems += [problem.one_line() for problem in err.problems]
     if problems:
         for message in problems:
             print(f"adcs-verify: error: {message}", file=sys.stderr)
@@ -177,7 +177,8 @@ def main(argv: list[str] | None = None) -> int:
             _write_atomic(args.out / "junit.xml", junit_document(runs))
             log(f"wrote {args.out}/results.json and {args.out}/junit.xml")
     except ConfigError as err:  # late input problems (e.g. an open-loop CSV)
-        print(f"adcs-verify: error: {err}", file=sys.stderr)
+        for problem in err.problems:
+            print(f"adcs-verify: error: {problem.one_line()}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except Exception as exc:  # noqa: BLE001 - the contract: exit 3, a message, no bare traceback
         detail = traceback.format_exc()

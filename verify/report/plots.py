@@ -49,6 +49,13 @@ def plot_requirement(v: Verdict, signals: Signals, path: Path, *, scenario_name:
                 t_set = windows[0][0] + to_si(v.value, v.unit)
                 ax.axvline(t_set, color="tab:green", lw=1.0, label=f"settled at +{v.value:.4g} {v.unit}")
             if windows:
+                # frame the triggers: a little before the first, three limits after the last
+                t_lo = max(float(signals.t_s[0]), windows[0][0] - 0.3 * limit_s)
+                t_hi = min(windows[-1][1], windows[-1][0] + 3.0 * limit_s)
+                ax.set_xlim(t_lo, t_hi)
+                if t_hi < windows[-1][1]:
+                    ax.text(0.99, 0.02, f"evaluated to t = {windows[-1][1]:.0f} s (axis cut)", ha="right",
+                            va="bottom", transform=ax.transAxes, fontsize=8, color="0.3")
                 peak = max(float(np.max(y)), from_si(max(v.evidence["bands"]), unit) * 5)
                 ax.set_ylim(bottom=0, top=peak * 1.05)
                 inset = ax.inset_axes([0.55, 0.35, 0.42, 0.35])
@@ -57,7 +64,7 @@ def plot_requirement(v: Verdict, signals: Signals, path: Path, *, scenario_name:
                     inset.hlines(from_si(band, unit), start, end, colors="tab:green", linestyles="--")
                     inset.axvline(start + limit_s, color="tab:red", lw=1.0, ls="--")
                 inset.set_ylim(0, 3 * from_si(max(v.evidence["bands"]), unit))
-                inset.set_xlim(windows[0][0], windows[-1][1])
+                inset.set_xlim(t_lo, t_hi)
                 inset.set_title("zoom on the band", fontsize=8)
                 inset.tick_params(labelsize=7)
         elif v.value is not None:
