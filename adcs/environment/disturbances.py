@@ -180,6 +180,13 @@ def gravity_gradient_into(C_bi, r_i_m, inertia_b, out):
     out[0], out[1], out[2] = _gravity_gradient(C_bi, r_i_m[0], r_i_m[1], r_i_m[2], inertia_b)
 
 
+@numba.njit(cache=True, inline="always")
+def _panel_moment(panels, k, fx, fy, fz):
+    """c_k x F for the force F acting at panel k's centre of pressure c_k."""
+    cx, cy, cz = panels[k, 4], panels[k, 5], panels[k, 6]
+    return cy * fz - cz * fy, cz * fx - cx * fz, cx * fy - cy * fx
+
+
 @numba.njit(cache=True)
 def _aero(C_bi, vx_i, vy_i, vz_i, rho, panels, cd):
     vx = _rotate(C_bi, vx_i, vy_i, vz_i, 0)
@@ -197,11 +204,10 @@ def _aero(C_bi, vx_i, vy_i, vz_i, rho, panels, cd):
         cos_a = panels[k, 0] * ux + panels[k, 1] * uy + panels[k, 2] * uz
         if cos_a > 0.0:
             f = -q * panels[k, 3] * cos_a
-            fx, fy, fz = f * ux, f * uy, f * uz
-            cx, cy, cz = panels[k, 4], panels[k, 5], panels[k, 6]
-            tx += cy * fz - cz * fy
-            ty += cz * fx - cx * fz
-            tz += cx * fy - cy * fx
+            mx, my, mz = _panel_moment(panels, k, f * ux, f * uy, f * uz)
+            tx += mx
+            ty += my
+            tz += mz
     return tx, ty, tz
 
 
@@ -233,13 +239,10 @@ def _srp(C_bi, sx_i, sy_i, sz_i, distance_m, nu, panels, rs, rd):
             a = -p * panels[k, 3] * cos_t
             g_s = a * (1.0 - rs)
             g_n = a * 2.0 * (rs * cos_t + rd / 3.0)
-            fx = g_s * sx + g_n * nx
-            fy = g_s * sy + g_n * ny
-            fz = g_s * sz + g_n * nz
-            cx, cy, cz = panels[k, 4], panels[k, 5], panels[k, 6]
-            tx += cy * fz - cz * fy
-            ty += cz * fx - cx * fz
-            tz += cx * fy - cy * fx
+            mx, my, mz = _panel_moment(panels, k, g_s * sx + g_n * nx, g_s * sy + g_n * ny, g_s * sz + g_n * nz)
+            tx += mx
+            ty += my
+            tz += mz
     return tx, ty, tz
 
 

@@ -49,6 +49,7 @@ __all__ = [
     "WGS84_F",
     "julian_dates",
     "gmst_rad",
+    "axis_rotation",
     "rot1",
     "rot2",
     "rot3",
@@ -123,37 +124,34 @@ def gmst_rad(jd_ut1, fr_ut1) -> np.ndarray:
 # ------------------------------------------------------------------------- rotations
 
 
-def rot1(a) -> np.ndarray:
-    """Passive rotation about x, (T, 3, 3)."""
+def axis_rotation(axis: int, a) -> np.ndarray:
+    """Passive rotation by ``a`` (rad) about coordinate axis ``axis`` (0 x, 1 y, 2 z), (T, 3, 3):
+    C = cos a 1 + (1 - cos a) e e^T - sin a e^x for the unit vector e of that axis."""
     a = np.atleast_1d(np.asarray(a, dtype=np.float64))
     c, s = np.cos(a), np.sin(a)
+    i, j = (axis + 1) % 3, (axis + 2) % 3
     m = np.zeros(a.shape + (3, 3))
-    m[..., 0, 0] = 1.0
-    m[..., 1, 1], m[..., 1, 2] = c, s
-    m[..., 2, 1], m[..., 2, 2] = -s, c
+    m[..., axis, axis] = 1.0
+    m[..., i, i] = c
+    m[..., j, j] = c
+    m[..., i, j] = s
+    m[..., j, i] = -s
     return m
+
+
+def rot1(a) -> np.ndarray:
+    """Passive rotation about x, (T, 3, 3)."""
+    return axis_rotation(0, a)
 
 
 def rot2(a) -> np.ndarray:
     """Passive rotation about y, (T, 3, 3)."""
-    a = np.atleast_1d(np.asarray(a, dtype=np.float64))
-    c, s = np.cos(a), np.sin(a)
-    m = np.zeros(a.shape + (3, 3))
-    m[..., 1, 1] = 1.0
-    m[..., 0, 0], m[..., 0, 2] = c, -s
-    m[..., 2, 0], m[..., 2, 2] = s, c
-    return m
+    return axis_rotation(1, a)
 
 
 def rot3(a) -> np.ndarray:
     """Passive rotation about z, (T, 3, 3)."""
-    a = np.atleast_1d(np.asarray(a, dtype=np.float64))
-    c, s = np.cos(a), np.sin(a)
-    m = np.zeros(a.shape + (3, 3))
-    m[..., 2, 2] = 1.0
-    m[..., 0, 0], m[..., 0, 1] = c, s
-    m[..., 1, 0], m[..., 1, 1] = -s, c
-    return m
+    return axis_rotation(2, a)
 
 
 def _apply(m: np.ndarray, v: np.ndarray) -> np.ndarray:
