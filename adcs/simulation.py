@@ -204,9 +204,11 @@ def _fly_member(b, inp, shared_disturbances, rec):
         rec.q_bt[b, k] = q_bt
         rec.torque_demand_b[b, k] = u_b
         rec.wheel_torque_cmd[b, k] = tau_cmd
-        # 3. plant over the frame
+        # 3. plant over the frame (the last sample closes the run: nothing is integrated past
+        #    it, so its torques are evaluated once, at the sample itself)
+        n_steps = 1 if k == inp.n_frames else inp.n_sub
         tau_sum[:] = 0.0
-        for s in range(inp.n_sub):
+        for s in range(n_steps):
             t_s = t_k + s * dt
             i_ext = _schedule_index(inp.ext_torque_times, t_s, i_ext)
             for r in range(3):
@@ -222,11 +224,10 @@ def _fly_member(b, inp, shared_disturbances, rec):
                 rec.ext_torque_b[b, k] = tau_ext
             wheel_motor_torque_into(tau_cmd, x[7:], drive, tau_motor)
             tau_sum += tau_motor
-            if k == inp.n_frames:
-                continue  # the last sample closes the run: nothing is integrated past it
-            rk4_step_into(x, dt, tau_motor, tau_ext, plant, work, x_next)
-            x[:] = x_next
-        rec.wheel_torque_motor[b, k] = tau_sum / inp.n_sub
+            if k < inp.n_frames:
+                rk4_step_into(x, dt, tau_motor, tau_ext, plant, work, x_next)
+                x[:] = x_next
+        rec.wheel_torque_motor[b, k] = tau_sum / n_steps
 
 
 @njit(cache=True, parallel=True)

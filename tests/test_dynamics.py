@@ -362,6 +362,14 @@ def test_motor_torque_in_tumbling_nondiagonal_body_keeps_inertial_momentum():
 # ---------------------------------------------------------------------------------------------
 
 
+def _one_x_wheel_at_rest(i1, omega0, **options):
+    """One wheel on the principal x axis (I = diag(i1, 0.052, 0.043)), body at rest, 100 frames."""
+    return make_inputs(
+        np.diag([i1, 0.052, 0.043]), [[1.0, 0.0, 0.0]], np.zeros(3), [0, 0, 0, 1], [omega0],
+        n_frames=100, **options,
+    )
+
+
 def test_viscous_coast_down_and_reference_damping_estimate():
     # One wheel on the principal x axis, body at rest, bare motor (no compensation, zero
     # command). w stays along x (w x h = 0), so with h = I1 w + J Omega = J Omega0 constant:
@@ -372,10 +380,7 @@ def test_viscous_coast_down_and_reference_damping_estimate():
     # The reference formula B = -J ln(W2/W1)/(t2 - t1) ignores the body reaction and so
     # over-estimates B by I1 / (I1 - J) = 1 + 1.1e-3 here: within its 1 %.
     b_true, i1, omega0 = 1e-7, 0.047, 300.0
-    inp = make_inputs(
-        np.diag([i1, 0.052, 0.043]), [[1.0, 0.0, 0.0]], np.zeros(3), [0, 0, 0, 1], [omega0],
-        damping=b_true, frame_s=10.0, n_frames=100,
-    )
+    inp = _one_x_wheel_at_rest(i1, omega0, damping=b_true, frame_s=10.0)
     rec = fly(inp)
     t = times(inp)
     j_eff = J_ROTOR * (i1 - J_ROTOR) / i1
@@ -399,10 +404,7 @@ def test_friction_compensation_delivers_the_net_command():
     # Sanity of the other branch: with compensation the torque loop supplies B Omega, so the
     # rotor's absolute rate stays constant at zero command (friction never reaches the body).
     b, i1, omega0 = 1e-7, 0.047, 300.0
-    inp = make_inputs(
-        np.diag([i1, 0.052, 0.043]), [[1.0, 0.0, 0.0]], np.zeros(3), [0, 0, 0, 1], [omega0],
-        damping=b, compensation=1.0, n_frames=100,
-    )
+    inp = _one_x_wheel_at_rest(i1, omega0, damping=b, compensation=1.0)
     rec = fly(inp)
     # The motor torque is held per substep at B Omega(substep start), and Omega does not move,
     # so the net rotor torque B Omega_start - B Omega(t) is identically 0: measured exactly 0

@@ -21,7 +21,7 @@ import adcs
 from adcs._jit_cache import kernel_is_cached
 from adcs.config.loader import ConfigError, load_model, load_yaml, validate
 from adcs.config.scenario_schema import Scenario
-from adcs.run import file_sha256, run_scenario
+from adcs.run import run_scenario
 from verify.evaluate import evaluate
 from verify.report.junit import junit_document
 from verify.report.matrix import matrix_text
@@ -119,7 +119,7 @@ def execute(plans: list[Plan], out: Path | None, seed: int | None, log) -> list[
         run = {
             "name": dir_name,
             "scenario": str(plan.path),
-            "scenario_sha256": file_sha256(plan.path),
+            "scenario_sha256": signals.provenance["scenario_sha256"],
             "seed": signals.provenance["seed"],
             "spacecraft": plan.scenario.spacecraft.name,
             "verdicts": verdicts,
