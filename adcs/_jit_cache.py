@@ -6,13 +6,22 @@ loaded stale after an edit (or an upgrade) that touched only adcs/dynamics.py (s
 to the RK4 step was silently ignored). Keying the cache directory by a hash of every module
 of the package makes any source change start from a clean cache. Must run before any
 ``@njit(cache=True)`` decorator in the package executes; an explicit NUMBA_CACHE_DIR wins.
+
+Bounded: each process marks its fingerprint directory as used (its mtime) and removes the
+directories of other fingerprints beyond the KEEP_OTHER most recently used, except any used
+within the last IN_USE_S seconds (another checkout or version may be running from it now).
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import shutil
+import time
 from pathlib import Path
+
+KEEP_OTHER = 2  # fingerprint directories of other sources kept besides the current one
+IN_USE_S = 3600.0  # a directory used this recently is never removed
 
 
 def source_fingerprint() -> str:
@@ -31,7 +40,33 @@ def configure_numba_cache() -> None:
     import numba.core.config as numba_config
 
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "adcs-verify" / "numba"
-    numba_config.CACHE_DIR = str(base / source_fingerprint())
+    current = base / source_fingerprint()
+    try:
+        current.mkdir(parents=True, exist_ok=True)
+        os.utime(current)
+        prune_fingerprints(base, keep=current)
+    except OSError:  # an unwritable cache costs compilation time, never the run
+        pass
+    numba_config.CACHE_DIR = str(current)
+
+
+def prune_fingerprints(base: Path, keep: Path, *, now: float | None = None) -> list[Path]:
+    """Remove stale fingerprint directories under ``base``; returns those removed."""
+    now = time.time() if now is None else now
+    others = []
+    for entry in base.iterdir():
+        if entry != keep and entry.is_dir():
+            try:
+                others.append((entry.stat().st_mtime, entry))
+            except FileNotFoundError:  # removed by a concurrent process
+                continue
+    others.sort(reverse=True)
+    removed = []
+    for mtime, entry in others[KEEP_OTHER:]:
+        if now - mtime > IN_USE_S:
+            shutil.rmtree(entry, ignore_errors=True)
+            removed.append(entry)
+    return removed
 
 
 def kernel_is_cached(qualified_name: str) -> bool:

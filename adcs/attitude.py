@@ -205,20 +205,75 @@ def rotate_into(C, v, out):
 # ---------------------------------------------------------------------------------------------
 
 
-@njit(cache=True)
-def _map1(kernel, a, out):
-    for n in range(a.shape[0]):
-        kernel(a[n], out[n])
+# Each front-door function has its own compiled loop over members. A generic loop that takes
+# the kernel as an argument (a first-class function type) cannot be cached by numba: its cache
+# key embeds the identity of the kernel's dispatcher, which is new in every process, so every
+# process compiled it again and added index entries until loading the cache failed
+# ("ReferenceError: underlying object has vanished" after ~33 runs).
 
 
 @njit(cache=True)
-def _map2(kernel, a, b, out):
-    for n in range(a.shape[0]):
-        kernel(a[n], b[n], out[n])
+def _quat_multiply_loop(p, q, out):
+    for n in range(p.shape[0]):
+        quat_multiply_into(p[n], q[n], out[n])
 
 
-def _apply(kernel, inputs, core_ndims, out_core_shape):
-    """Broadcast ``inputs`` over their leading axes, run ``kernel`` per member, restore shape."""
+@njit(cache=True)
+def _quat_conjugate_loop(q, out):
+    for n in range(q.shape[0]):
+        quat_conjugate_into(q[n], out[n])
+
+
+@njit(cache=True)
+def _quat_normalize_loop(q, out):
+    for n in range(q.shape[0]):
+        quat_normalize_into(q[n], out[n])
+
+
+@njit(cache=True)
+def _quat_to_matrix_loop(q, out):
+    for n in range(q.shape[0]):
+        quat_to_matrix_into(q[n], out[n])
+
+
+@njit(cache=True, error_model="numpy")
+def _grubin_loop(C, out):
+    for n in range(C.shape[0]):
+        matrix_to_quat_grubin_into(C[n], out[n])
+
+
+@njit(cache=True)
+def _shepperd_loop(C, out):
+    for n in range(C.shape[0]):
+        matrix_to_quat_shepperd_into(C[n], out[n])
+
+
+@njit(cache=True)
+def _axis_angle_loop(axis, angle, out):
+    for n in range(axis.shape[0]):
+        quat_from_axis_angle_into(axis[n], angle[n, 0], out[n])
+
+
+@njit(cache=True)
+def _error_quaternion_loop(q_bi, q_ti, out):
+    for n in range(q_bi.shape[0]):
+        error_quaternion_into(q_bi[n], q_ti[n], out[n])
+
+
+@njit(cache=True)
+def _rotate_loop(C, v, out):
+    for n in range(C.shape[0]):
+        rotate_into(C[n], v[n], out[n])
+
+
+@njit(cache=True)
+def _quat_rate_loop(q, omega_b, out):
+    for n in range(q.shape[0]):
+        quat_rate_into(q[n], omega_b[n], out[n])
+
+
+def _apply(loop, inputs, core_ndims, out_core_shape):
+    """Broadcast ``inputs`` over their leading axes, run the member ``loop``, restore shape."""
     arrays = [np.asarray(x, dtype=np.float64) for x in inputs]
     lead = np.broadcast_shapes(*(a.shape[: a.ndim - nd] for a, nd in zip(arrays, core_ndims)))
     flat = [
@@ -227,55 +282,46 @@ def _apply(kernel, inputs, core_ndims, out_core_shape):
         )
         for a, nd in zip(arrays, core_ndims)
     ]
-    count = flat[0].shape[0]
-    out = np.empty((count,) + out_core_shape)
-    if len(flat) == 1:
-        _map1(kernel, flat[0], out)
-    else:
-        _map2(kernel, flat[0], flat[1], out)
+    out = np.empty((flat[0].shape[0],) + out_core_shape)
+    loop(*flat, out)
     return out.reshape(lead + out_core_shape)
 
 
 def quat_multiply(p, q):
     """p (x) q, batched; C(p (x) q) = C(p) C(q)."""
-    return _apply(quat_multiply_into, (p, q), (1, 1), (4,))
+    return _apply(_quat_multiply_loop, (p, q), (1, 1), (4,))
 
 
 def quat_conjugate(q):
     """q^-1 = [-e, eta], batched."""
-    return _apply(quat_conjugate_into, (q,), (1,), (4,))
+    return _apply(_quat_conjugate_loop, (q,), (1,), (4,))
 
 
 def quat_normalize(q):
     """q / |q|, batched."""
-    return _apply(quat_normalize_into, (q,), (1,), (4,))
+    return _apply(_quat_normalize_loop, (q,), (1,), (4,))
 
 
 def quat_to_matrix(q):
     """C(q), batched: (..., 4) -> (..., 3, 3)."""
-    return _apply(quat_to_matrix_into, (q,), (1,), (3, 3))
+    return _apply(_quat_to_matrix_loop, (q,), (1,), (3, 3))
 
 
 def matrix_to_quat_grubin(C):
     """Grubin extraction (fails near 180 deg), batched: (..., 3, 3) -> (..., 4)."""
-    return _apply(matrix_to_quat_grubin_into, (C,), (2,), (4,))
+    return _apply(_grubin_loop, (C,), (2,), (4,))
 
 
 def matrix_to_quat_shepperd(C):
     """Shepperd's method (robust at every angle), batched: (..., 3, 3) -> (..., 4)."""
-    return _apply(matrix_to_quat_shepperd_into, (C,), (2,), (4,))
+    return _apply(_shepperd_loop, (C,), (2,), (4,))
 
 
 def quat_from_axis_angle(axis, angle_rad):
     """Quaternion of the rotation by ``angle_rad`` about ``axis`` (normalised), batched."""
     axis = np.asarray(axis, dtype=np.float64)
     angle = np.asarray(angle_rad, dtype=np.float64)[..., None]
-    return _apply(_axis_angle_packed_into, (axis, angle), (1, 1), (4,))
-
-
-@njit(cache=True)
-def _axis_angle_packed_into(axis, angle, out):
-    quat_from_axis_angle_into(axis, angle[0], out)
+    return _apply(_axis_angle_loop, (axis, angle), (1, 1), (4,))
 
 
 def quat_to_axis_angle(q):
@@ -291,7 +337,7 @@ def quat_to_axis_angle(q):
 
 def error_quaternion(q_bi, q_ti):
     """q_bt = q_bi (x) q_ti^-1 with eta >= 0, batched."""
-    return _apply(error_quaternion_into, (q_bi, q_ti), (1, 1), (4,))
+    return _apply(_error_quaternion_loop, (q_bi, q_ti), (1, 1), (4,))
 
 
 def principal_angle(q):
@@ -314,12 +360,12 @@ def axis_angle_between(u, v):
 
 def rotate(C, v):
     """C v, batched: (..., 3, 3) and (..., 3) -> (..., 3)."""
-    return _apply(rotate_into, (C, v), (2, 1), (3,))
+    return _apply(_rotate_loop, (C, v), (2, 1), (3,))
 
 
 def quat_rate(q, omega_b):
     """dq/dt for body rate omega_b, batched."""
-    return _apply(quat_rate_into, (q, omega_b), (1, 1), (4,))
+    return _apply(_quat_rate_loop, (q, omega_b), (1, 1), (4,))
 
 
 def cross_matrix(a):
