@@ -85,10 +85,13 @@ def record_to_signals(built: BuiltScenario, record: BatchRecord, provenance: dic
     return Signals(t_s=built.t_s, channels=ch, events=events, provenance=provenance)
 
 
-def run_scenario(scenario: Scenario, scenario_path: Path, *, seed: int | None = None) -> tuple[BuiltScenario, Signals]:
-    """Build and fly one scenario (a batch of one); ``seed`` overrides the scenario's."""
+def run_scenario(
+    scenario: Scenario, scenario_path: Path, *, seed: int | None = None, built: BuiltScenario | None = None
+) -> tuple[BuiltScenario, Signals]:
+    """Fly one scenario (a batch of one), building it first unless ``built`` (its build, done
+    in a validation pass) is given; ``seed`` overrides the scenario's."""
     scenario_path = Path(scenario_path)
-    built = build(scenario, scenario_path.parent)
+    built = build(scenario, scenario_path.parent) if built is None else built
     provenance = {
         "scenario": str(scenario_path),
         "scenario_sha256": file_sha256(scenario_path),

@@ -93,22 +93,26 @@ class BatchRecord(NamedTuple):
     b_b_t: np.ndarray  # (N, T, 3) geomagnetic field in the body frame, T
 
 
+def _record_core_shapes(n_wheels: int) -> dict[str, tuple[int, ...]]:
+    """Per-sample shape of each BatchRecord array (the arrays are (N, T) + this)."""
+    return {
+        "omega_b": (3,), "q_bi": (4,), "wheel_speed": (n_wheels,), "q_ti": (4,), "q_bt": (4,),
+        "torque_demand_b": (3,), "wheel_torque_cmd": (n_wheels,), "wheel_torque_motor": (n_wheels,),
+        "ext_torque_b": (3,), "disturbance_torque_b": (4, 3), "b_b_t": (3,),
+    }
+
+
 def allocate_record(n_members, n_frames, n_wheels):
     """Zeroed output arrays for a batch."""
     t = n_frames + 1
-    return BatchRecord(
-        omega_b=np.zeros((n_members, t, 3)),
-        q_bi=np.zeros((n_members, t, 4)),
-        wheel_speed=np.zeros((n_members, t, n_wheels)),
-        q_ti=np.zeros((n_members, t, 4)),
-        q_bt=np.zeros((n_members, t, 4)),
-        torque_demand_b=np.zeros((n_members, t, 3)),
-        wheel_torque_cmd=np.zeros((n_members, t, n_wheels)),
-        wheel_torque_motor=np.zeros((n_members, t, n_wheels)),
-        ext_torque_b=np.zeros((n_members, t, 3)),
-        disturbance_torque_b=np.zeros((n_members, t, 4, 3)),
-        b_b_t=np.zeros((n_members, t, 3)),
-    )
+    return BatchRecord(**{
+        name: np.zeros((n_members, t) + core) for name, core in _record_core_shapes(n_wheels).items()
+    })
+
+
+def record_floats_per_sample(n_wheels: int) -> int:
+    """Float64 values one member records per frame sample (adcs.run.estimate_run_bytes sizes runs from it)."""
+    return sum(int(np.prod(core)) for core in _record_core_shapes(n_wheels).values())
 
 
 @njit(cache=True)

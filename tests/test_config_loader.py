@@ -141,15 +141,15 @@ def test_duplicate_key_names_both_lines(tmp_path):
 
 def test_yaml_syntax_error_has_line(tmp_path):
     err = error_of(write(tmp_path, "name: cubesat\nwheels: [1, 2\nmass_kg: 3\n"))
-    assert err.line == 3 and err.field is None
+    assert err.line == 3 and err.field == "<syntax>"
     assert err.message.startswith("invalid YAML: expected ',' or ']'")
     assert "starting on line 2" in err.message
 
 
 def test_empty_file(tmp_path):
     err = error_of(write(tmp_path, "# only a comment\n"))
-    assert err.line is None and err.message.startswith("file is empty; expected a mapping")
-    assert str(err) == f"{err.path}: {err.message}"
+    assert err.line == 1 and err.message.startswith("file is empty; expected a mapping")
+    assert str(err) == f"{err.path}:1:1: <document>: {err.message}"
 
 
 def test_top_level_must_be_a_mapping(tmp_path):

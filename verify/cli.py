@@ -2,16 +2,17 @@
 
 Exit codes: 0 every requirement passes; 1 any fail, untested or error; 2 bad input (usage,
 YAML, schema: one message per problem naming file, line and field); 3 internal error.
-All input is validated before anything is flown; outputs are written file by file through a
-temporary name, so an existing file is only ever replaced by a complete new one.
+Everything that can be checked without flying is checked first, for every scenario: the
+schemas, the requirement files, the files a scenario names, the controller design, the
+orbit and environment, and the output directory. Bad input writes nothing. Outputs are
+written file by file through a temporary name (verify.output), so an existing file is only
+ever replaced by a complete new one.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import tempfile
 import time
 import traceback
 from dataclasses import dataclass
@@ -19,10 +20,12 @@ from pathlib import Path
 
 import adcs
 from adcs._jit_cache import kernel_is_cached
-from adcs.config.loader import ConfigError, load_model, load_yaml, validate
+from adcs.config.build import BuiltScenario, build
+from adcs.config.loader import ConfigError, FieldError, load_model, load_yaml, locate, validate
 from adcs.config.scenario_schema import Scenario
 from adcs.run import run_scenario
 from verify.evaluate import evaluate
+from verify.output import OutputDirError, check_output_dir, write_bytes, write_with
 from verify.report.junit import junit_document
 from verify.report.matrix import matrix_text
 from verify.report.plots import plot_environment, plot_requirement
@@ -37,62 +40,39 @@ class Plan:
     path: Path
     scenario: Scenario
     requirements: list  # requirement models that apply
-
-
-def _field_mark(marks, path_tuple):
-    mark = marks.nearest(path_tuple)
-    return (None, None) if mark is None else mark
+    built: BuiltScenario
 
 
 def prepare(path: Path) -> Plan:
-    """Validate a scenario and the requirement files it names; select the requirements."""
+    """Validate a scenario and the requirement files it names, select the requirements and
+    build the scenario (files it names, controller design, environment): everything short of
+    flying. Raises ConfigError naming file, line and field."""
     data, marks = load_yaml(path)
     scenario = validate(Scenario, data, marks, path)
     selected = []
     for i, ref in enumerate(scenario.requirements):
         req_path = (path.parent / ref.file).resolve()
         if not req_path.is_file():
-            line, col = _field_mark(marks, ("requirements", i, "file"))
-            raise ConfigError(path, f"requirement file {ref.file!r} not found (looked for {req_path})", line=line, column=col, field=f"requirements[{i}].file")
+            raise locate(path, marks, FieldError(("requirements", i, "file"), f"requirement file {ref.file!r} not found (looked for {req_path})"))
         file = load_model(req_path, RequirementFile)
         by_id = {r.id: r for r in file.requirements}
         if ref.ids is None:
             selected += [r for r in file.requirements if scenario.spacecraft.name in r.applies_to]
             continue
         for j, rid in enumerate(ref.ids):
-            line, col = _field_mark(marks, ("requirements", i, "ids", j))
-            where = dict(line=line, column=col, field=f"requirements[{i}].ids[{j}]")
+            key = ("requirements", i, "ids", j)
             if rid not in by_id:
-                raise ConfigError(path, f"no requirement {rid!r} in {ref.file} (it has {', '.join(by_id)})", **where)
+                raise locate(path, marks, FieldError(key, f"no requirement {rid!r} in {ref.file} (it has {', '.join(by_id)})"))
             if scenario.spacecraft.name not in by_id[rid].applies_to:
-                raise ConfigError(
-                    path,
-                    f"{rid} applies to {by_id[rid].applies_to}, not to spacecraft {scenario.spacecraft.name!r}",
-                    **where,
-                )
+                raise locate(path, marks, FieldError(
+                    key, f"{rid} applies to {by_id[rid].applies_to}, not to spacecraft {scenario.spacecraft.name!r}"
+                ))
             selected.append(by_id[rid])
-    return Plan(path=path, scenario=scenario, requirements=selected)
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    with os.fdopen(fd, "wb") as handle:
-        handle.write(data)
-    os.replace(tmp, path)
-
-
-def _replace_from(tmp_writer, path: Path) -> None:
-    """Let ``tmp_writer(tmp_path)`` write a file, then move it over ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
     try:
-        tmp_writer(Path(tmp))
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        built = build(scenario, path.parent)
+    except FieldError as err:
+        raise locate(path, marks, err) from None
+    return Plan(path=path, scenario=scenario, requirements=selected, built=built)
 
 
 def _run_dir_names(plans: list[Plan]) -> list[str]:
@@ -113,7 +93,7 @@ def execute(plans: list[Plan], out: Path | None, seed: int | None, log) -> list[
         sim = plan.scenario.simulation
         log(f"flying {plan.path} ({sim.duration_s:g} s simulated, step {sim.step_s:g} s) ...")
         started = time.perf_counter()
-        built, signals = run_scenario(plan.scenario, plan.path, seed=seed)
+        built, signals = run_scenario(plan.scenario, plan.path, seed=seed, built=plan.built)
         log(f"  done in {time.perf_counter() - started:.2f} s wall")
         verdicts = [evaluate(req, signals) for req in plan.requirements]
         run = {
@@ -127,22 +107,34 @@ def execute(plans: list[Plan], out: Path | None, seed: int | None, log) -> list[
         runs.append(run)
         if out is not None:
             run_dir = out / dir_name
-            _replace_from(lambda p: signals.save(p), run_dir / "signals.npz")
+            write_with(run_dir / "signals.npz", signals.save)
             if built.design is not None:
-                _write_atomic(run_dir / "controller_design.txt", built.design.summary().encode() + b"\n")
+                write_bytes(run_dir / "controller_design.txt", built.design.summary().encode() + b"\n")
             for v in verdicts:
                 safe_id = "".join(c if c.isalnum() or c in "._-" else "_" for c in v.id)
-                _replace_from(
-                    lambda p: plot_requirement(v, signals, p, scenario_name=plan.scenario.name),
-                    run_dir / f"{safe_id}.png",
+                write_with(
+                    run_dir / f"{safe_id}.png", lambda p: plot_requirement(v, signals, p, scenario_name=plan.scenario.name)
                 )
             if "sunlit_fraction" in signals:
-                _replace_from(
-                    lambda p: plot_environment(signals, p, scenario_name=plan.scenario.name),
-                    run_dir / "environment.png",
+                write_with(
+                    run_dir / "environment.png", lambda p: plot_environment(signals, p, scenario_name=plan.scenario.name)
                 )
             log(f"  wrote {run_dir}/ (signals.npz, {len(verdicts)} requirement plot(s))")
     return runs
+
+
+def _internal_error(exc: Exception, out: Path | None) -> int:
+    """The contract for a bug: exit 3 with one line; the traceback goes to OUT/internal-error.log."""
+    detail = traceback.format_exc()
+    where = ""
+    if out is not None:
+        try:
+            write_bytes(out / "internal-error.log", detail.encode())
+            where = f" (traceback in {out / 'internal-error.log'})"
+        except OSError:
+            pass
+    print(f"adcs-verify: internal error: {type(exc).__name__}: {exc}{where}", file=sys.stderr)
+    return EXIT_INTERNAL
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -155,43 +147,44 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--version", action="version", version=f"adcs-verify {adcs.__version__}")
     args = parser.parse_args(argv)  # usage errors exit 2
     log = lambda msg: print(msg, file=sys.stderr, flush=True)
-    if args.seed is not None and args.seed < 0:
-        parser.error(f"--seed={args.seed}: expected a whole number >= 0")
+    if args.seed is not None and not 0 <= args.seed <= 2**63 - 1:
+        parser.error(f"--seed={args.seed}: expected a whole number from 0 to 2**63 - 1")
+    try:
+        return _verify(args, log)
+    except Exception as exc:  # noqa: BLE001 - the contract: exit 3, a message, no bare traceback
+        return _internal_error(exc, args.out)
 
+
+def _verify(args, log) -> int:
     plans, problems = [], []
     for path in args.scenarios:
         try:
             plans.append(prepare(path))
         except ConfigError as err:
             problems += [problem.one_line() for problem in err.problems]
+    if not problems and args.out is not None:
+        try:
+            check_output_dir(args.out)
+        except OutputDirError as err:
+            problems.append(str(err))
     if problems:
         for message in problems:
             print(f"adcs-verify: error: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    for plan in plans:
+        if not plan.requirements:
+            log(
+                f"adcs-verify: {plan.path}: selects no requirement (its 'requirements' list is empty, or none "
+                f"applies to spacecraft {plan.scenario.spacecraft.name!r}): nothing to verify"
+            )
 
-    try:
-        runs = execute(plans, args.out, args.seed, log)
-        print(matrix_text(runs))
-        if args.out is not None:
-            _write_atomic(args.out / "results.json", dumps(results_document(adcs.__version__, runs)).encode())
-            _write_atomic(args.out / "junit.xml", junit_document(runs))
-            log(f"wrote {args.out}/results.json and {args.out}/junit.xml")
-    except ConfigError as err:  # late input problems (e.g. an open-loop CSV)
-        for problem in err.problems:
-            print(f"adcs-verify: error: {problem.one_line()}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except Exception as exc:  # noqa: BLE001 - the contract: exit 3, a message, no bare traceback
-        detail = traceback.format_exc()
-        where = ""
-        if args.out is not None:
-            try:
-                _write_atomic(args.out / "internal-error.log", detail.encode())
-                where = f" (traceback in {args.out / 'internal-error.log'})"
-            except OSError:
-                pass
-        print(f"adcs-verify: internal error: {type(exc).__name__}: {exc}{where}", file=sys.stderr)
-        return EXIT_INTERNAL
-    all_pass = all(v.passed for run in runs for v in run["verdicts"]) and any(run["verdicts"] for run in runs)
+    runs = execute(plans, args.out, args.seed, log)
+    print(matrix_text(runs))
+    if args.out is not None:
+        write_bytes(args.out / "results.json", dumps(results_document(adcs.__version__, runs)).encode())
+        write_bytes(args.out / "junit.xml", junit_document(runs))
+        log(f"wrote {args.out}/results.json and {args.out}/junit.xml")
+    all_pass = all(v.passed for run in runs for v in run["verdicts"]) and all(run["verdicts"] for run in runs)
     return EXIT_PASS if all_pass else EXIT_NOT_ALL_PASS
 
 

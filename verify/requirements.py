@@ -10,13 +10,10 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
+from adcs.config.loader import ConfigModel as Strict, FieldError  # unknown keys, non-finite numbers refused
 from adcs.config.units import UNITS, si_unit
-
-
-class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
 
 class Limit(Strict):
@@ -36,6 +33,12 @@ class Window(Strict):
 
     start_s: float = Field(0.0, ge=0)
     end_s: float | None = Field(None, gt=0)
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if self.end_s is not None and self.end_s <= self.start_s:
+            raise FieldError(("end_s",), f"end_s={self.end_s:g} must be after start_s={self.start_s:g}")
+        return self
 
 
 class _Common(Strict):

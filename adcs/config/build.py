@@ -1,25 +1,31 @@
 """Scenario (validated config) -> SI parameter arrays with a leading batch axis.
 
-This is where boundary units become SI (through adcs.config.units) and where the controller
-is designed from its specs (adcs.fsw.design). Nothing here integrates anything.
+This is where boundary units become SI (through adcs.config.units), where the controller
+is designed from its specs (adcs.fsw.design), where input files are read and the environment
+is precomputed. Nothing here integrates the attitude. Every problem found here is an input
+problem: a FieldError naming the scenario key it is about (or a ConfigError at a line of a
+file the scenario names), never an internal error.
 """
 
 from __future__ import annotations
 
 import csv
 from dataclasses import dataclass
+from datetime import timedelta
 from pathlib import Path
 
 import numpy as np
 
 from adcs.attitude import quat_from_axis_angle
-from adcs.config.environment_schema import disturbance_params_from_config
-from adcs.config.loader import ConfigError
+from adcs.config.environment_schema import EnvironmentConfig, disturbance_params_from_config
+from adcs.config.loader import ConfigError, FieldError
 from adcs.config.scenario_schema import AttitudeSpec, OpenLoopSpec, PDControllerSpec, Scenario
 from adcs.config.units import DEG, MILLI, RPM
 from adcs.dynamics import make_rigid_body_wheels
 from adcs.environment.disturbances import DisturbanceParams, no_disturbances
-from adcs.environment.precompute import EnvironmentTimeline, precompute_environment
+from adcs.environment.magfield import IGRF_VALID_FROM, IGRF_VALID_TO
+from adcs.environment.orbit import satrec_epoch
+from adcs.environment.precompute import EnvironmentTimeline, precompute_environment, run_start, satrec_from_config
 from adcs.fsw.design import PDDesign, design_pd
 from adcs.simulation import CONTROLLER_OPEN_LOOP, CONTROLLER_PD, BatchInputs
 
@@ -52,35 +58,91 @@ def attitude_quaternion(spec: AttitudeSpec) -> np.ndarray:
     return quat_from_axis_angle(spec.axis, spec.angle_deg * DEG)
 
 
+_CSV_KEY = ("flight_software", "controller", "csv")
+
+
 def _open_loop_table(spec: OpenLoopSpec, scenario_dir: Path, n_wheels: int):
-    """(times_s (M,), torque_n_m (M, W)) from the inline rows or the CSV file."""
+    """(times_s (M,), torque_n_m (M, W)) from the inline rows or the CSV file.
+
+    A file that cannot be read is a FieldError at the scenario's ``csv`` key; a bad row is a
+    ConfigError at its line of the CSV, naming the column (its header) as the field.
+    """
     if spec.wheel_torque_commands is not None:
         rows = [(r.time_s, *r.wheel_torque_mn_m) for r in spec.wheel_torque_commands]
         table = np.array(rows, dtype=float)
         return table[:, 0], table[:, 1:] * MILLI
     path = (scenario_dir / spec.csv).resolve()
     try:
-        with open(path, newline="") as handle:
+        with open(path, newline="", encoding="utf-8") as handle:
             lines = list(csv.reader(handle))
-    except OSError as exc:
-        raise ConfigError(str(path), f"cannot read the open-loop command file: {exc.strerror}") from None
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise FieldError(_CSV_KEY, f"cannot read the open-loop command file {path}: {getattr(exc, 'strerror', None) or exc}") from None
+    header = lines[0] if lines else []
+    expected = f"time_s, then {n_wheels} torques in mN m (one per wheel)"
     values = []
     for number, row in enumerate(lines[1:], start=2):
         if not row:
             continue
-        try:
-            parsed = [float(cell) for cell in row]
-        except ValueError:
-            raise ConfigError(str(path), line=number, message=f"expected numbers (time_s, then {n_wheels} torques in mN m), got {row}") from None
-        if len(parsed) != 1 + n_wheels:
-            raise ConfigError(str(path), line=number, message=f"expected {1 + n_wheels} columns (time_s, then one torque per wheel in mN m), got {len(parsed)}")
-        if values and parsed[0] <= values[-1][0]:
-            raise ConfigError(str(path), line=number, message="time_s must be strictly ascending")
+
+        def bad(message, cell=0):
+            column = 1 + sum(len(c) + 1 for c in row[:cell])
+            name = header[cell].strip() if cell < len(header) and header[cell].strip() else f"column[{cell + 1}]"
+            return ConfigError(str(path), message, line=number, column=column, field=name.replace(" ", "_"))
+
+        if len(row) != 1 + n_wheels:
+            raise bad(f"expected {1 + n_wheels} columns ({expected}), got {len(row)}")
+        parsed = []
+        for cell, text in enumerate(row):
+            try:
+                value = float(text)
+            except ValueError:
+                raise bad(f"expected a number ({expected}), got {text.strip()!r}", cell) from None
+            if not np.isfinite(value):
+                raise bad(f"expected a finite number, got {text.strip()!r}", cell)
+            parsed.append(value)
+        if parsed[0] < 0 or (values and parsed[0] <= values[-1][0]):
+            raise bad(f"time_s must be >= 0 and strictly ascending, got {parsed[0]:g} after {values[-1][0] if values else 'the start'}")
         values.append(parsed)
     if not values:
-        raise ConfigError(str(path), "no command rows; expected a header then rows 'time_s, torque_1_mn_m, ...'")
+        raise FieldError(_CSV_KEY, f"{path} has no command rows; expected a header, then rows of {expected}")
     table = np.array(values)
     return table[:, 0], table[:, 1:] * MILLI
+
+
+def _environment(config: EnvironmentConfig, t_s: np.ndarray) -> EnvironmentTimeline:
+    """The precomputed environment, with every problem of the orbit reported at its key: the
+    element set's validity window (max_days_from_epoch), IGRF-14's years, sgp4's errors and the
+    lowest altitude the models hold at (adcs.environment.precompute)."""
+    orbit_cfg = config.orbit
+    source = ("environment", "orbit", next(k for k in ("tle", "tle_name", "elements") if getattr(orbit_cfg, k) is not None))
+    when = ("environment", "orbit", "start_utc") if orbit_cfg.start_utc is not None else source
+    try:
+        sat = satrec_from_config(orbit_cfg)
+    except ValueError as exc:
+        raise FieldError(source, str(exc)) from None
+    epoch, start = satrec_epoch(sat), run_start(orbit_cfg, sat)
+    try:
+        end = start + timedelta(seconds=float(t_s[-1]))
+    except OverflowError:
+        raise FieldError(when, f"the run starting {start.isoformat()} ends after the year 9999") from None
+    days = max(abs((start - epoch).total_seconds()), abs((end - epoch).total_seconds())) / 86400.0
+    if days > orbit_cfg.max_days_from_epoch:
+        raise FieldError(
+            when,
+            f"the run ({start.isoformat()} to {end.isoformat()}) reaches {days:.1f} days from the element epoch "
+            f"{epoch.isoformat()}; orbit.max_days_from_epoch is {orbit_cfg.max_days_from_epoch:g} (use an element "
+            "set closer to the run, or raise the limit deliberately)",
+        )
+    if not (IGRF_VALID_FROM <= start and end <= IGRF_VALID_TO):
+        raise FieldError(
+            when,
+            f"the run ({start.isoformat()} to {end.isoformat()}) is outside IGRF-14's validity "
+            f"({IGRF_VALID_FROM.date()} to {IGRF_VALID_TO.date()})",
+        )
+    try:
+        return precompute_environment(config, t_s)
+    except ValueError as exc:
+        raise FieldError(source, str(exc)) from None
 
 
 def build(scenario: Scenario, scenario_dir: Path, *, batch_size: int = 1) -> BuiltScenario:
@@ -113,14 +175,17 @@ def build(scenario: Scenario, scenario_dir: Path, *, batch_size: int = 1) -> Bui
     kd = kp = np.zeros(3)
     command_times, command_torque = np.array([0.0]), np.zeros((1, n_wheels))
     if isinstance(controller, PDControllerSpec):
-        design = design_pd(
-            plant.inertia_b,
-            settling_time_s=controller.settling_time_s,
-            overshoot_pct=controller.overshoot_pct,
-            period_s=period,
-            axis_spread=controller.axis_spread,
-            wheel_bias_momentum_b=bias_momentum_b,
-        )
+        try:
+            design = design_pd(
+                plant.inertia_b,
+                settling_time_s=controller.settling_time_s,
+                overshoot_pct=controller.overshoot_pct,
+                period_s=period,
+                axis_spread=controller.axis_spread,
+                wheel_bias_momentum_b=bias_momentum_b,
+            )
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            raise FieldError(("flight_software", "controller"), f"cannot design the PD controller for this spacecraft: {exc}") from None
         kd, kp = design.kd_n_m_s, design.kp_n_m
         kind = CONTROLLER_PD
     else:
@@ -148,7 +213,7 @@ def build(scenario: Scenario, scenario_dir: Path, *, batch_size: int = 1) -> Bui
 
     t_s = np.arange(n_frames + 1) * period
     if scenario.environment is not None:
-        environment = precompute_environment(scenario.environment, t_s)
+        environment = _environment(scenario.environment, t_s)
         disturbances = disturbance_params_from_config(scenario.environment.disturbances, plant.inertia_b)
         env = [environment.r_i_m, environment.v_i_m_s, environment.b_i_t, environment.sun_i,
                environment.sun_distance_m, environment.sunlit_fraction, environment.rho_kg_m3]

@@ -12,10 +12,12 @@ from datetime import datetime, timezone
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
+from adcs.config.loader import ConfigModel as _Model  # unknown keys and non-finite numbers refused
 from adcs.environment.disturbances import DisturbanceParams, cube_panels, make_params
 from adcs.environment.orbit import validate_tle
+from adcs.environment.tle_catalog import load_tle
 
 __all__ = [
     "MeanElementsConfig",
@@ -40,10 +42,6 @@ def _utc(value: datetime) -> datetime:
     if value.tzinfo is not None:
         value = value.astimezone(timezone.utc).replace(tzinfo=None)
     return value
-
-
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
 
 class MeanElementsConfig(_Model):
@@ -84,6 +82,19 @@ class OrbitConfig(_Model):
     elements: MeanElementsConfig | None = None
     start_utc: datetime | None = Field(
         default=None, description="Start of the run, UTC. Default: the element set's epoch.")
+    max_days_from_epoch: float = Field(
+        default=30.0, gt=0.0,
+        description="Refuse a run that reaches further than this from the element epoch. Assumption: "
+                    "30 days; SGP4 from a LEO TLE drifts a few km per day (adcs.environment.orbit), so "
+                    "beyond a month the along-track position is unknown and drag decay unmodelled. Raise "
+                    "it deliberately to fly a stale element set.")
+
+    @field_validator("tle_name")
+    @classmethod
+    def _packaged(cls, v: str | None) -> str | None:
+        if v is not None:
+            load_tle(v)  # ValueError naming the packaged sets when there is no (unique) match
+        return v
 
     @field_validator("start_utc")
     @classmethod

@@ -2,6 +2,10 @@
 
 YAML is read with a ``yaml.SafeLoader`` subclass only: no Python tags, no evaluated expressions.
 Every problem becomes a :class:`ConfigError` whose text is ``path:line:column: field: message``.
+Problems that belong to no one field name a pseudo-field: ``<syntax>`` (the YAML does not
+parse), ``<text>`` (a character or encoding problem), ``<document>`` (the file as a whole).
+Checks that involve several fields (in a model validator, or while building a scenario) raise
+:class:`FieldError` naming the field they are about, so they are reported at its line too.
 """
 
 from __future__ import annotations
@@ -18,12 +22,13 @@ from typing import Annotated, Any, Literal, TypeVar, get_args, get_origin
 import pydantic
 import yaml
 
-__all__ = ["ConfigError", "Marks", "load_model", "load_yaml", "validate"]
+__all__ = ["ConfigError", "ConfigModel", "FieldError", "Marks", "load_model", "load_yaml", "locate", "validate"]
 
 M = TypeVar("M", bound=pydantic.BaseModel)
 Pos = tuple[int, int]  # 1-based (line, column)
 
 _MERGE_TAG = "tag:yaml.org,2002:merge"
+DOCUMENT, SYNTAX, TEXT = "<document>", "<syntax>", "<text>"  # pseudo-fields (module docstring)
 _KINDS = {"int": "an integer", "float": "a number", "bool": "true or false", "timestamp": "a date"}
 _NOT_TEXT = (bool, int, float, datetime.date)  # what YAML makes of unquoted no, 1.0, 2024-01-01, ...
 
@@ -57,6 +62,24 @@ _EXPECTED = {
 }
 
 
+class ConfigModel(pydantic.BaseModel):
+    """Base of every configuration schema: unknown keys are errors, every number must be finite
+    (``.inf`` and ``.nan`` are refused), instances are immutable."""
+
+    model_config = pydantic.ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class FieldError(ValueError):
+    """A problem with the field at ``loc``, raised where its line is not known: in a model
+    validator (``loc`` relative to that model) or while building a scenario (``loc`` from the
+    document's root; :func:`locate` turns it into a :class:`ConfigError`)."""
+
+    def __init__(self, loc: tuple, message: str):
+        super().__init__(message)
+        self.loc = tuple(loc)
+        self.message = message
+
+
 class ConfigError(Exception):
     """A problem in a configuration file.
 
@@ -83,11 +106,11 @@ class ConfigError(Exception):
         self.problems: list[ConfigError] = list(problems) if problems else [self]
 
     def one_line(self) -> str:
-        """This problem alone (ignoring ``problems``)."""
-        where = self.path
-        if self.line is not None:
-            where += f":{self.line}" + (f":{self.column}" if self.column is not None else "")
-        return f"{where}: {self.field}: {self.message}" if self.field else f"{where}: {self.message}"
+        """This problem alone (ignoring ``problems``): ``path:line:column: field: message``, or
+        ``path: message`` for a file that cannot be read at all."""
+        if self.line is None:
+            return f"{self.path}: {self.message}"
+        return f"{self.path}:{self.line}:{self.column or 1}: {self.field or DOCUMENT}: {self.message}"
 
     def __str__(self) -> str:
         return "\n".join(problem.one_line() for problem in self.problems)
@@ -199,7 +222,8 @@ def load_yaml(path: str | Path) -> tuple[Any, Marks]:
         text = file.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as exc:
         line = exc.object[: exc.start].count(b"\n") + 1
-        raise ConfigError(path, "not UTF-8 text; expected a YAML text file", line=line) from None
+        column = exc.start - exc.object.rfind(b"\n", 0, exc.start)
+        raise ConfigError(path, "not UTF-8 text; expected a YAML text file", line=line, column=column, field=TEXT) from None
     except OSError as exc:
         raise ConfigError(path, f"cannot read file: {exc.strerror or exc}") from None
 
@@ -209,22 +233,22 @@ def load_yaml(path: str | Path) -> tuple[Any, Marks]:
         line = text.count("\n", 0, exc.position) + 1
         column = exc.position - text.rfind("\n", 0, exc.position)
         message = f"character U+{exc.character:04X} is not allowed in YAML"
-        raise ConfigError(path, message, line=line, column=column) from None
+        raise ConfigError(path, message, line=line, column=column, field=TEXT) from None
     try:
         data = loader.load()
     except yaml.MarkedYAMLError as exc:
         raise _syntax_error(path, exc) from None
     except RecursionError:
-        raise ConfigError(path, "the document is nested too deeply") from None
+        raise ConfigError(path, "the document is nested too deeply", line=1, column=1, field=DOCUMENT) from None
     finally:
         loader.dispose()
 
     if data is None:
-        raise ConfigError(path, "file is empty; expected a mapping of settings (key: value lines)")
+        raise ConfigError(path, "file is empty; expected a mapping of settings (key: value lines)", line=1, column=1, field=DOCUMENT)
     if not isinstance(data, dict):
         line, column = loader.path_marks.values[()]
         message = f"expected a mapping of settings (key: value lines) at the top level, got {_show(data)}"
-        raise ConfigError(path, message, line=line, column=column)
+        raise ConfigError(path, message, line=line, column=column, field=DOCUMENT)
     return data, loader.path_marks
 
 
@@ -237,18 +261,30 @@ def validate(model_cls: type[M], data: Any, marks: Marks, path: str | Path, *, c
     merged: dict[tuple, list[str]] = {}  # (line, column, field) -> messages; several for union members
     for error in errors:
         where, pos, message = _problem(model_cls, data, marks, error)
-        messages = merged.setdefault((*(pos or (None, None)), _dotted(where)), [])
+        messages = merged.setdefault((*(pos or (1, 1)), _dotted(where)), [])
         if message not in messages:
             messages.append(message)
     problems = [
         ConfigError(path, "; or ".join(messages), line=line, column=column, field=field)
         for (line, column, field), messages in merged.items()
     ]
-    problems.sort(key=lambda p: (p.line or 0, p.column or 0))
+    raise _combined(path, problems)
+
+
+def _combined(path: str | Path, problems: list[ConfigError]) -> ConfigError:
+    """One ConfigError carrying ``problems`` sorted by position; its own attributes are the first's."""
+    problems = sorted(problems, key=lambda p: (p.line or 0, p.column or 0))
     first = problems[0]
-    raise ConfigError(
-        path, first.message, line=first.line, column=first.column, field=first.field, problems=problems
-    )
+    return ConfigError(path, first.message, line=first.line, column=first.column, field=first.field, problems=problems)
+
+
+def locate(path: str | Path, marks: Marks, *errors: FieldError) -> ConfigError:
+    """ConfigError(s) at the YAML positions of FieldErrors whose ``loc`` is from the document root."""
+    problems = []
+    for error in errors:
+        line, column = marks.nearest(error.loc) or (1, 1)
+        problems.append(ConfigError(path, error.message, line=line, column=column, field=_dotted(error.loc) or DOCUMENT))
+    return _combined(path, problems)
 
 
 def load_model(path: str | Path, model_cls: type[M], *, context: Any = None) -> M:
@@ -292,13 +328,16 @@ def _syntax_error(path: str, exc: yaml.MarkedYAMLError) -> ConfigError:
         message = f"{exc.context}, {exc.problem}"
     elif exc.problem and exc.context and exc.context_mark:
         message += f" ({exc.context} starting on line {exc.context_mark.line + 1})"
-    line, column = _pos(mark) if mark else (None, None)
-    return ConfigError(path, f"invalid YAML: {message}", line=line, column=column)
+    line, column = _pos(mark) if mark else (1, 1)
+    return ConfigError(path, f"invalid YAML: {message}", line=line, column=column, field=SYNTAX)
 
 
 def _problem(model_cls: type, data: Any, marks: Marks, error: dict) -> tuple[tuple, Pos | None, str]:
     """One pydantic error as (data path, mark, message)."""
     kind, loc, ctx = error["type"], tuple(error["loc"]), error.get("ctx") or {}
+    if isinstance(ctx.get("error"), FieldError):  # a model-level check about one of its fields
+        where = _in_data(loc, data)[0] + ctx["error"].loc  # named in full even where a default stands
+        return where, marks.nearest(where), " ".join(ctx["error"].message.splitlines())
     where, node = _in_data(loc, data)
     pos = marks.nearest(where)
     if kind == "missing":

@@ -3,7 +3,8 @@
 Every model forbids unknown keys. Units are in field names (``_deg``, ``_s``, ``_mn_m``,
 ``_rpm``); adcs.config.build converts them to SI through adcs.config.units, nowhere else.
 Quaternions are [e1, e2, e3, eta] (scalar last) and represent C_bi (inertial -> body) for
-attitudes, C_ti for targets.
+attitudes, C_ti for targets. Every number must be finite (``.inf`` and ``.nan`` are refused).
+Checks that span several fields raise FieldError naming the field they are about.
 """
 
 from __future__ import annotations
@@ -12,22 +13,19 @@ import math
 from typing import Annotated, Literal, Union
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
+from adcs.config.budget import MAX_SUBSTEPS_PER_FRAME, estimate_run_bytes, human_bytes, memory_budget_bytes
 from adcs.config.environment_schema import EnvironmentConfig
+from adcs.config.loader import ConfigModel as Strict, FieldError
 
 Vec3 = tuple[float, float, float]
 
 
-class Strict(BaseModel):
-    """Base: unknown keys are errors; instances are immutable."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
 def _unit_vector_check(v: Vec3, name: str) -> Vec3:
-    if math.sqrt(sum(c * c for c in v)) < 1e-12:
-        raise ValueError(f"{name} must be a non-zero vector, got {list(v)}")
+    """A direction: its length must be neither zero nor overflow when it is normalised."""
+    if not 1e-12 <= math.sqrt(sum(c * c for c in v)) <= 1e150:
+        raise ValueError(f"{name} must be a non-zero vector of moderate length (1e-12 to 1e150), got {list(v)}")
     return v
 
 
@@ -166,12 +164,19 @@ class ExternalTorqueRow(Strict):
 class SimulationSpec(Strict):
     duration_s: float = Field(gt=0)
     step_s: float = Field(0.1, gt=0, description="RK4 substep; must divide the control period")
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0, le=2**63 - 1)
 
 
 class RequirementRef(Strict):
     file: str = Field(description="requirement file, relative to the scenario file")
     ids: list[str] | None = Field(None, description="ids to verify; all that apply when absent")
+
+    @model_validator(mode="after")
+    def _unique_ids(self):
+        for j, rid in enumerate(self.ids or []):
+            if rid in self.ids[:j]:
+                raise FieldError(("ids", j), f"{rid!r} is listed twice (first as ids[{self.ids.index(rid)}])")
+        return self
 
 
 class Scenario(Strict):
@@ -209,26 +214,66 @@ class Scenario(Strict):
 
     @model_validator(mode="after")
     def _consistent(self):
-        n_wheels = len(self.spacecraft.wheels)
-        period = self.flight_software.control_period_s
-        n_sub = period / self.simulation.step_s
-        if abs(n_sub - round(n_sub)) > 1e-9:
-            raise ValueError(
-                f"simulation.step_s={self.simulation.step_s} must divide "
-                f"flight_software.control_period_s={period} into a whole number of substeps"
+        craft, fsw = self.spacecraft, self.flight_software
+        n_wheels = len(craft.wheels)
+        period, step = fsw.control_period_s, self.simulation.step_s
+        n_sub = period / step
+        if step > period * (1 + 1e-12) or abs(n_sub - round(n_sub)) > 1e-9 * n_sub:
+            raise FieldError(
+                ("simulation", "step_s"),
+                f"step_s={step:g} must divide flight_software.control_period_s={period:g} into a whole "
+                "number (>= 1) of RK4 substeps",
+            )
+        if n_sub > MAX_SUBSTEPS_PER_FRAME:
+            raise FieldError(
+                ("simulation", "step_s"),
+                f"step_s={step:g} gives {n_sub:.3g} substeps per {period:g} s control frame; at most "
+                f"{MAX_SUBSTEPS_PER_FRAME} are allowed",
+            )
+        duration = self.simulation.duration_s
+        if duration < period:
+            raise FieldError(
+                ("simulation", "duration_s"), f"duration_s={duration:g} is shorter than one control period ({period:g} s)"
+            )
+        n_samples = duration / period + 1.0  # a float: an absurd duration must not overflow an int
+        need, budget = estimate_run_bytes(1, n_samples, n_wheels, self.environment is not None), memory_budget_bytes()
+        if need > budget:
+            raise FieldError(
+                ("simulation", "duration_s"),
+                f"duration_s={duration:g} at a {period:g} s control period records "
+                f"{n_samples:.3g} samples, an estimated {human_bytes(need)} of memory, over the "
+                f"{human_bytes(budget)} budget (environment variable ADCS_VERIFY_MEMORY_GIB); shorten "
+                "the run or lengthen the control period",
+            )
+        # the inertia includes the rotors (adcs.dynamics): I_s = I - sum J a a^T must stay physical
+        axes = np.array([w.axis_b for w in craft.wheels], dtype=float)
+        axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+        rotors = np.array([w.rotor_inertia_kg_m2 for w in craft.wheels])
+        inertia_s = np.array(craft.inertia_kg_m2) - np.einsum("w,wi,wj->ij", rotors, axes, axes)
+        smallest = float(np.linalg.eigvalsh(inertia_s)[0])
+        if not smallest > 0.0:
+            raise FieldError(
+                ("spacecraft", "wheels"),
+                f"the rotor inertias exceed the spacecraft inertia: inertia_kg_m2 includes the rotors, "
+                f"so I - sum J a a^T must be positive definite (its smallest eigenvalue is {smallest:.3g} kg m^2)",
             )
         speeds = self.initial.wheel_speed_rad_s
         if speeds != "bias" and len(speeds) != n_wheels:
-            raise ValueError(f"initial.wheel_speed_rad_s has {len(speeds)} entries for {n_wheels} wheels")
-        controller = self.flight_software.controller
+            raise FieldError(
+                ("initial", "wheel_speed_rad_s"), f"has {len(speeds)} entries for {n_wheels} wheels"
+            )
+        controller = fsw.controller
         if isinstance(controller, OpenLoopSpec) and controller.wheel_torque_commands:
-            for row in controller.wheel_torque_commands:
+            for i, row in enumerate(controller.wheel_torque_commands):
                 if len(row.wheel_torque_mn_m) != n_wheels:
-                    raise ValueError(
-                        f"open-loop row at time_s={row.time_s} has {len(row.wheel_torque_mn_m)} torques for {n_wheels} wheels"
+                    raise FieldError(
+                        ("flight_software", "controller", "wheel_torque_commands", i, "wheel_torque_mn_m"),
+                        f"has {len(row.wheel_torque_mn_m)} torques for {n_wheels} wheels",
                     )
-        if isinstance(controller, PDControllerSpec):
-            axes = np.array([w.axis_b for w in self.spacecraft.wheels], dtype=float)
-            if np.linalg.matrix_rank(axes, tol=1e-6) < 3:
-                raise ValueError("a 3-axis controller needs wheel axes spanning all three body axes")
+        if isinstance(controller, PDControllerSpec) and np.linalg.matrix_rank(axes, tol=1e-6) < 3:
+            raise FieldError(
+                ("spacecraft", "wheels"),
+                f"a 3-axis controller needs wheel axes spanning all three body axes; these {n_wheels} "
+                f"span {np.linalg.matrix_rank(axes, tol=1e-6)}",
+            )
         return self

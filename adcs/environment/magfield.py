@@ -17,9 +17,11 @@ Conversion (exact, geocentric): with theta = colatitude, phi = longitude,
 with C_ei the TEME -> Earth-fixed rotation (GMST about z, :mod:`adcs.environment.frames`).
 Local north/east/down at the point: N = -e_theta, E = e_phi, D = -e_r.
 
-Cost: ppigrf rereads its coefficient file on every call (~15 ms), so the field is evaluated in ONE
-call for all points of a run, with the coefficients at one date (the run's mid-point): the field's
-secular variation is < 200 nT/yr, i.e. < 0.3 nT per day of run, far below the model's own error.
+Cost: ppigrf rereads its coefficient file on every call (~15 ms), so the field is evaluated in few
+calls, with the coefficients at one date (the run's mid-point): the field's secular variation is
+< 200 nT/yr, i.e. < 0.3 nT per day of run, far below the model's own error. ppigrf holds its
+Legendre functions for every point at once (~10 kB a point, measured: a 2-day run would need
+2 GB), so the points go CHUNK_POINTS at a time; the result is point by point the same.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ __all__ = ["IGRF_VALID_FROM", "IGRF_VALID_TO", "igrf_ecef_t", "igrf_teme_t", "sp
 
 IGRF_VALID_FROM = datetime(1900, 1, 1)
 IGRF_VALID_TO = datetime(2030, 1, 1)
+CHUNK_POINTS = 20_000  # points per ppigrf call: ~200 MB of its working arrays, ~15 ms overhead
 _POLE_GUARD_DEG = 1e-7  # B_phi divides by sin(colatitude): keep points off the exact pole
 
 
@@ -53,7 +56,7 @@ def spherical_to_ecef(b_r, b_theta, b_phi, colat_rad, lon_rad) -> np.ndarray:
 def igrf_ecef_t(r_e_m, date: datetime) -> np.ndarray:
     """IGRF-14 field (T, 3) in tesla, Earth-fixed axes, at Earth-fixed points r_e_m (T, 3) m.
 
-    One ppigrf call for all T points, coefficients interpolated at ``date`` (UTC).
+    ppigrf calls of CHUNK_POINTS points, coefficients interpolated at ``date`` (UTC).
     """
     date = _as_utc_naive(date)
     if not IGRF_VALID_FROM <= date <= IGRF_VALID_TO:
@@ -61,11 +64,16 @@ def igrf_ecef_t(r_e_m, date: datetime) -> np.ndarray:
                          f"to {IGRF_VALID_TO.date()}")
     radius_m, colat, lon = ecef_to_geocentric(r_e_m)
     colat_deg = np.clip(np.degrees(colat), _POLE_GUARD_DEG, 180.0 - _POLE_GUARD_DEG)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FutureWarning)  # pandas deprecation chatter inside ppigrf
-        b_r, b_theta, b_phi = ppigrf.igrf_gc(radius_m / 1e3, colat_deg, np.degrees(lon), date)
-    # ppigrf prepends a time axis of length 1 (one date): shapes (1, T) -> (T,)
-    b_r, b_theta, b_phi = (np.asarray(b, dtype=np.float64).reshape(-1) for b in (b_r, b_theta, b_phi))
+    lon_deg = np.degrees(lon)
+    b_r, b_theta, b_phi = (np.empty(radius_m.shape) for _ in range(3))
+    for i in range(0, radius_m.size, CHUNK_POINTS):
+        part = slice(i, i + CHUNK_POINTS)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FutureWarning)  # pandas deprecation chatter inside ppigrf
+            chunk = ppigrf.igrf_gc(radius_m[part] / 1e3, colat_deg[part], lon_deg[part], date)
+        # ppigrf prepends a time axis of length 1 (one date): shapes (1, n) -> (n,)
+        for out, b in zip((b_r, b_theta, b_phi), chunk):
+            out[part] = np.asarray(b, dtype=np.float64).reshape(-1)
     return spherical_to_ecef(b_r, b_theta, b_phi, np.radians(colat_deg), lon) * 1e-9
 
 

@@ -21,7 +21,11 @@ import numpy as np
 from . import atmosphere, frames, magfield, orbit, shadow, sun
 from .tle_catalog import load_tle
 
-__all__ = ["EnvironmentTimeline", "precompute_environment", "satrec_from_config", "run_start"]
+__all__ = ["EnvironmentTimeline", "MIN_ALTITUDE_M", "precompute_environment", "satrec_from_config", "run_start"]
+
+#: Lowest height the environment models hold at: below the Karman line a body re-enters within
+#: hours, the free-molecular aerodynamic torque and SGP4's drag theory no longer apply.
+MIN_ALTITUDE_M = 100e3
 
 
 @dataclass(frozen=True)
@@ -85,6 +89,8 @@ def precompute_environment(config, t_s) -> EnvironmentTimeline:
     """Build the :class:`EnvironmentTimeline` of an EnvironmentConfig on the grid t_s (s from start).
 
     t_s must be 1-D, finite and strictly increasing (the simulator's control-frame grid, 1 s).
+    Raises ValueError when the orbit cannot be propagated (sgp4's error) or dips below
+    MIN_ALTITUDE_M.
     """
     t = np.asarray(t_s, dtype=np.float64)
     if t.ndim != 1 or t.size == 0:
@@ -104,6 +110,10 @@ def precompute_environment(config, t_s) -> EnvironmentTimeline:
     r_e = frames.teme_to_ecef(r_i, jd, fr)  # UT1 ~ UTC
     lat, lon, alt = frames.ecef_to_geodetic(r_e)
     timings["frames"] = time.perf_counter() - tic
+    low = int(np.argmin(alt))
+    if alt[low] < MIN_ALTITUDE_M:
+        raise ValueError(f"the orbit is {alt[low] / 1e3:.1f} km above the ellipsoid at t = {t[low]:g} s; the "
+                         f"environment models need at least {MIN_ALTITUDE_M / 1e3:g} km")
 
     tic = time.perf_counter()
     field_date = epoch + timedelta(seconds=0.5 * (t[0] + t[-1]))
