@@ -8,6 +8,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
+from adcs.config.loader import ConfigError
 from adcs.signals import Signals
 from verify.cli import main
 
@@ -138,9 +139,9 @@ def test_open_loop_csv_replays_the_same_commands_as_inline_rows(scenario_variant
     assert np.abs(h_i - h_i[0]).max() < 1e-7 * np.abs(h_i).max()
 
     csv_path.write_text("time_s,w1,w2,w3\n0,1,2,3\n10,1,two,3\n")
-    with pytest.raises(Exception) as info:
+    with pytest.raises(ConfigError) as info:
         build(load_scenario(replay), replay.parent)
-    assert "commands.csv" in str(info.value) and ":3" in str(info.value)
+    assert str(info.value).endswith("commands.csv:3:5: w2: expected a number (time_s, then 3 torques in mN m (one per wheel)), got 'two'")
 
 
 def test_corrupted_tle_checksum_exits_2_naming_the_tle_line(root, tmp_path, capsys):

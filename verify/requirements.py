@@ -63,6 +63,8 @@ class SettlingTime(_Common):
     def _time_limit(cls, limit):
         if si_unit(limit.unit) != "s":
             raise ValueError(f"a settling time limit needs a time unit (s, min), got {limit.unit!r}")
+        if limit.value <= 0:
+            raise FieldError(("value",), f"a settling time limit must be positive, got {limit.value:g}")
         return limit
 
 

@@ -84,7 +84,10 @@ def _open_loop_table(spec: OpenLoopSpec, scenario_dir: Path, n_wheels: int):
         if not row:
             continue
 
-        def bad(message, cell=0):
+        def bad(message, cell=None):
+            """The problem at this row: at a cell (named by its header), or of the row as a whole."""
+            if cell is None:
+                return ConfigError(str(path), message, line=number, column=1, field="<row>")
             column = 1 + sum(len(c) + 1 for c in row[:cell])
             name = header[cell].strip() if cell < len(header) and header[cell].strip() else f"column[{cell + 1}]"
             return ConfigError(str(path), message, line=number, column=column, field=name.replace(" ", "_"))
@@ -101,7 +104,8 @@ def _open_loop_table(spec: OpenLoopSpec, scenario_dir: Path, n_wheels: int):
                 raise bad(f"expected a finite number, got {text.strip()!r}", cell)
             parsed.append(value)
         if parsed[0] < 0 or (values and parsed[0] <= values[-1][0]):
-            raise bad(f"time_s must be >= 0 and strictly ascending, got {parsed[0]:g} after {values[-1][0] if values else 'the start'}")
+            after = f" after {values[-1][0]:g}" if values else ""
+            raise bad(f"time_s must be >= 0 and strictly ascending, got {parsed[0]:g}{after}", 0)
         values.append(parsed)
     if not values:
         raise FieldError(_CSV_KEY, f"{path} has no command rows; expected a header, then rows of {expected}")

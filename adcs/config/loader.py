@@ -126,6 +126,7 @@ class Marks:
 
     values: dict[tuple, Pos] = dataclasses.field(default_factory=dict)
     keys: dict[tuple, Pos] = dataclasses.field(default_factory=dict)
+    collections: set[tuple] = dataclasses.field(default_factory=set)  # paths of mappings and lists
 
     def nearest(self, path: tuple) -> Pos | None:
         """The mark of ``path``, else of its closest recorded ancestor."""
@@ -133,6 +134,13 @@ class Marks:
             if path[:n] in self.values:
                 return self.values[path[:n]]
         return None
+
+    def of_field(self, path: tuple) -> Pos | None:
+        """Where to report a problem about the field at ``path`` as a whole: its key for a
+        mapping or list (whose value starts on a later line), else :meth:`nearest`."""
+        if path in self.collections and path in self.keys:
+            return self.keys[path]
+        return self.nearest(path)
 
 
 class _MarkingLoader(yaml.SafeLoader):
@@ -161,9 +169,11 @@ class _MarkingLoader(yaml.SafeLoader):
         if isinstance(node, yaml.ScalarNode):
             self._scalar(node, path)
         elif isinstance(node, yaml.SequenceNode):
+            self.path_marks.collections.add(path)
             for index, item in enumerate(node.value):
                 self._walk(item, (*path, index))
         else:
+            self.path_marks.collections.add(path)
             self._check_duplicates(node, path)
             self.flatten_mapping(node)  # resolve '<<' merge keys, as construct_mapping will
             for key_node, value_node in node.value:
@@ -282,7 +292,7 @@ def locate(path: str | Path, marks: Marks, *errors: FieldError) -> ConfigError:
     """ConfigError(s) at the YAML positions of FieldErrors whose ``loc`` is from the document root."""
     problems = []
     for error in errors:
-        line, column = marks.nearest(error.loc) or (1, 1)
+        line, column = marks.of_field(error.loc) or (1, 1)
         problems.append(ConfigError(path, error.message, line=line, column=column, field=_dotted(error.loc) or DOCUMENT))
     return _combined(path, problems)
 
@@ -337,7 +347,7 @@ def _problem(model_cls: type, data: Any, marks: Marks, error: dict) -> tuple[tup
     kind, loc, ctx = error["type"], tuple(error["loc"]), error.get("ctx") or {}
     if isinstance(ctx.get("error"), FieldError):  # a model-level check about one of its fields
         where = _in_data(loc, data)[0] + ctx["error"].loc  # named in full even where a default stands
-        return where, marks.nearest(where), " ".join(ctx["error"].message.splitlines())
+        return where, marks.of_field(where), " ".join(ctx["error"].message.splitlines())
     where, node = _in_data(loc, data)
     pos = marks.nearest(where)
     if kind == "missing":

@@ -273,7 +273,7 @@ class Scenario(Strict):
         if isinstance(controller, PDControllerSpec) and np.linalg.matrix_rank(axes, tol=1e-6) < 3:
             raise FieldError(
                 ("spacecraft", "wheels"),
-                f"a 3-axis controller needs wheel axes spanning all three body axes; these {n_wheels} "
-                f"span {np.linalg.matrix_rank(axes, tol=1e-6)}",
+                "a 3-axis controller needs wheel axes spanning all three body axes; the axes of these "
+                f"{n_wheels} wheel(s) span only {np.linalg.matrix_rank(axes, tol=1e-6)}",
             )
         return self
