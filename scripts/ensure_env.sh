@@ -1,15 +1,25 @@
 #!/usr/bin/env bash
 # Create .venv beside the project and install adcs-verify (with test extras) into it, once.
-# Re-installs when pyproject.toml is newer than the install stamp. Sourced by run.sh and test.sh.
+# Re-installs when pyproject.toml is newer than the install stamp. Run by run.sh and test.sh.
+# Says what it is doing on stderr; pip's own chatter about this machine's unused local index
+# locations ("Location ... is ignored") is filtered out, everything else pip says is kept.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="$root/.venv"
 stamp="$venv/.installed"
-if [ ! -x "$venv/bin/python" ]; then
-  python3 -m venv "$venv"
-fi
+say() { printf 'adcs-verify set-up: %s\n' "$1" >&2; }
+quiet_pip() {
+  { "$venv/bin/python" -m pip "$@" 2>&1; } | { grep -v "^WARNING: Location '.*' is ignored" || true; } >&2
+}
 if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ]; then
-  "$venv/bin/python" -m pip install --quiet --upgrade pip >&2
-  "$venv/bin/python" -m pip install --quiet -e "$root[test]" >&2
+  started=$(date +%s)
+  if [ ! -x "$venv/bin/python" ]; then
+    say "creating the virtual environment $venv ..."
+    python3 -m venv "$venv"
+  fi
+  say "installing adcs-verify and its dependencies (numpy, scipy, numba, sgp4, ppigrf, matplotlib, pydantic, pytest, hypothesis) into .venv; the first time takes about a minute ..."
+  quiet_pip install --quiet --upgrade pip
+  quiet_pip install --quiet -e "$root[test]"
   touch "$stamp"
+  say "installed in $(( $(date +%s) - started )) s; later runs skip this step"
 fi

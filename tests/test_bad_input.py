@@ -76,6 +76,7 @@ CASES = {
     "tiny step": (SLEW, "step_s: 0.1 ", "step_s: 1e-300 ", "simulation.step_s", "substeps per 1 s control frame; at most", None),
     "step longer than the frame": (SLEW, "step_s: 0.1 ", "step_s: 1e10 ", "simulation.step_s", "whole number (>= 1) of RK4 substeps", None),
     "step not dividing the frame": (SLEW, "step_s: 0.1 ", "step_s: 0.3 ", "simulation.step_s", "must divide", None),
+    "settling faster than deadbeat": (SLEW, "settling_time_s: 40.0", "settling_time_s: 1e-300", "flight_software.controller.settling_time_s", "two control periods", None),
     "one wheel": (SLEW, "    - {<<: *wheel, axis_b: [0, 1, 0]}\n    - {<<: *wheel, axis_b: [0, 0, 1]}\n", "", "spacecraft.wheels", "span only 1", "wheels:"),
     "parallel wheel axes": (SLEW, "axis_b: [0, 1, 0]}", "axis_b: [-1, 0, 0]}", "spacecraft.wheels", "span only 2", "wheels:"),
     "rotors heavier than the body": (SLEW, "rotor_inertia_kg_m2: 5.16e-5", "rotor_inertia_kg_m2: 0.5", "spacecraft.wheels", "positive definite", "wheels:"),
@@ -184,3 +185,26 @@ def test_a_scenario_selecting_no_requirement_says_so_and_exits_1(tree, capsys):
     path = tree(SLEW, "requirements:\n  - file: ../requirements/canx45.yaml\n    ids: [AC.16]\n", "requirements: []\n")
     assert main([str(path)]) == 1
     assert f"{path}: selects no requirement" in capsys.readouterr().err
+
+
+def test_outputs_have_the_users_file_mode_and_stale_temporaries_are_removed(root, tmp_path):
+    import os
+
+    out = tmp_path / "out"
+    run_dir = out / "canx45_slew90"
+    run_dir.mkdir(parents=True)
+    # leftovers of a run killed mid-write (a pid that cannot be running), and a live writer's
+    dead = run_dir / ".signals.adcs-tmp-999999999-0a1b2c3d.npz"
+    live = run_dir / f".signals.adcs-tmp-{os.getppid()}-0a1b2c3d.npz"
+    foreign = run_dir / ".signals.something-else.npz"
+    for path in (dead, live, foreign):
+        path.write_bytes(b"partial")
+    old = os.umask(0o022)
+    try:
+        assert main([str(root / SLEW), "--out", str(out)]) == 0
+    finally:
+        os.umask(old)
+    for path in (out / "results.json", out / "junit.xml", run_dir / "signals.npz", run_dir / "AC.16.png"):
+        assert path.stat().st_mode & 0o777 == 0o644, path
+    assert not dead.exists() and live.exists() and foreign.exists()
+    assert not [p for p in run_dir.iterdir() if "adcs-tmp" in p.name and p != live]

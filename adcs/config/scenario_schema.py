@@ -270,6 +270,12 @@ class Scenario(Strict):
                         ("flight_software", "controller", "wheel_torque_commands", i, "wheel_torque_mn_m"),
                         f"has {len(row.wheel_torque_mn_m)} torques for {n_wheels} wheels",
                     )
+        if isinstance(controller, PDControllerSpec) and controller.settling_time_s < 2 * period:
+            raise FieldError(
+                ("flight_software", "controller", "settling_time_s"),
+                f"settling_time_s={controller.settling_time_s:g} is shorter than two control periods "
+                f"({2 * period:g} s): a sampled second-order loop cannot settle faster than deadbeat, in two samples",
+            )
         if isinstance(controller, PDControllerSpec) and np.linalg.matrix_rank(axes, tol=1e-6) < 3:
             raise FieldError(
                 ("spacecraft", "wheels"),
