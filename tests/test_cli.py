@@ -141,7 +141,7 @@ def test_open_loop_csv_replays_the_same_commands_as_inline_rows(scenario_variant
     csv_path.write_text("time_s,w1,w2,w3\n0,1,2,3\n10,1,two,3\n")
     with pytest.raises(ConfigError) as info:
         build(load_scenario(replay), replay.parent)
-    assert str(info.value).endswith("commands.csv:3:5: w2: expected a number (time_s, then 3 torques in mN m (one per wheel)), got 'two'")
+    assert str(info.value).endswith("commands.csv:3:6: w2: expected a number (time_s, then 3 torques in mN m (one per wheel)), got 'two'")
 
 
 def test_corrupted_tle_checksum_exits_2_naming_the_tle_line(root, tmp_path, capsys):
