@@ -2,14 +2,15 @@
 # Create .venv beside the project and install adcs-verify (with test extras) into it, once.
 # Re-installs when pyproject.toml is newer than the install stamp. Run by run.sh and test.sh.
 # Says what it is doing on stderr; pip's own chatter about this machine's unused local index
-# locations ("Location ... is ignored") is filtered out, everything else pip says is kept.
+# locations ("Location ... is ignored") and setuptools' editable-install advice (a Python
+# warning, silenced with PYTHONWARNINGS) are left out, every error pip reports is kept.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="$root/.venv"
 stamp="$venv/.installed"
 say() { printf 'adcs-verify set-up: %s\n' "$1" >&2; }
 quiet_pip() {
-  { "$venv/bin/python" -m pip "$@" 2>&1; } | { grep -v "^WARNING: Location '.*' is ignored" || true; } >&2
+  { PYTHONWARNINGS=ignore "$venv/bin/python" -m pip "$@" 2>&1; } | { grep -v "^WARNING: Location '.*' is ignored" || true; } >&2
 }
 if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ]; then
   started=$(date +%s)

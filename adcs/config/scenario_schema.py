@@ -98,6 +98,11 @@ class SpacecraftSpec(Strict):
             raise ValueError(f"principal moments {principal.tolist()} violate the triangle inequality I1 + I2 >= I3")
         return v
 
+    def unit_wheel_axes(self) -> np.ndarray:
+        """(W, 3) wheel spin axes, normalised."""
+        axes = np.array([w.axis_b for w in self.wheels], dtype=float)
+        return axes / np.linalg.norm(axes, axis=1, keepdims=True)
+
 
 class InitialState(Strict):
     attitude: AttitudeSpec = IDENTITY
@@ -213,10 +218,9 @@ class Scenario(Strict):
         return rows
 
     @model_validator(mode="after")
-    def _consistent(self):
-        craft, fsw = self.spacecraft, self.flight_software
-        n_wheels = len(craft.wheels)
-        period, step = fsw.control_period_s, self.simulation.step_s
+    def _sizes(self):
+        """Substeps per frame and the run's memory (adcs.config.budget), before anything is allocated."""
+        period, step = self.flight_software.control_period_s, self.simulation.step_s
         n_sub = period / step
         if step > period * (1 + 1e-12) or abs(n_sub - round(n_sub)) > 1e-9 * n_sub:
             raise FieldError(
@@ -236,6 +240,7 @@ class Scenario(Strict):
                 ("simulation", "duration_s"), f"duration_s={duration:g} is shorter than one control period ({period:g} s)"
             )
         n_samples = duration / period + 1.0  # a float: an absurd duration must not overflow an int
+        n_wheels = len(self.spacecraft.wheels)
         need, budget = estimate_run_bytes(1, n_samples, n_wheels, self.environment is not None), memory_budget_bytes()
         if need > budget:
             raise FieldError(
@@ -245,9 +250,13 @@ class Scenario(Strict):
                 f"{human_bytes(budget)} budget (environment variable ADCS_VERIFY_MEMORY_GIB); shorten "
                 "the run or lengthen the control period",
             )
-        # the inertia includes the rotors (adcs.dynamics): I_s = I - sum J a a^T must stay physical
-        axes = np.array([w.axis_b for w in craft.wheels], dtype=float)
-        axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+        return self
+
+    @model_validator(mode="after")
+    def _physical_wheels(self):
+        """The inertia includes the rotors (adcs.dynamics): I_s = I - sum J a a^T must stay positive definite."""
+        craft = self.spacecraft
+        axes = craft.unit_wheel_axes()
         rotors = np.array([w.rotor_inertia_kg_m2 for w in craft.wheels])
         inertia_s = np.array(craft.inertia_kg_m2) - np.einsum("w,wi,wj->ij", rotors, axes, axes)
         smallest = float(np.linalg.eigvalsh(inertia_s)[0])
@@ -257,12 +266,18 @@ class Scenario(Strict):
                 f"the rotor inertias exceed the spacecraft inertia: inertia_kg_m2 includes the rotors, "
                 f"so I - sum J a a^T must be positive definite (its smallest eigenvalue is {smallest:.3g} kg m^2)",
             )
+        return self
+
+    @model_validator(mode="after")
+    def _per_wheel_lists(self):
+        """Lists with one entry per wheel have as many entries as there are wheels."""
+        n_wheels = len(self.spacecraft.wheels)
         speeds = self.initial.wheel_speed_rad_s
         if speeds != "bias" and len(speeds) != n_wheels:
             raise FieldError(
                 ("initial", "wheel_speed_rad_s"), f"has {len(speeds)} entries for {n_wheels} wheels"
             )
-        controller = fsw.controller
+        controller = self.flight_software.controller
         if isinstance(controller, OpenLoopSpec) and controller.wheel_torque_commands:
             for i, row in enumerate(controller.wheel_torque_commands):
                 if len(row.wheel_torque_mn_m) != n_wheels:
@@ -270,16 +285,26 @@ class Scenario(Strict):
                         ("flight_software", "controller", "wheel_torque_commands", i, "wheel_torque_mn_m"),
                         f"has {len(row.wheel_torque_mn_m)} torques for {n_wheels} wheels",
                     )
-        if isinstance(controller, PDControllerSpec) and controller.settling_time_s < 2 * period:
+        return self
+
+    @model_validator(mode="after")
+    def _controllable(self):
+        """A 3-axis PD design exists: wheel axes span 3-D and the settling spec is reachable."""
+        controller, period = self.flight_software.controller, self.flight_software.control_period_s
+        if not isinstance(controller, PDControllerSpec):
+            return self
+        if controller.settling_time_s < 2 * period:
             raise FieldError(
                 ("flight_software", "controller", "settling_time_s"),
                 f"settling_time_s={controller.settling_time_s:g} is shorter than two control periods "
                 f"({2 * period:g} s): a sampled second-order loop cannot settle faster than deadbeat, in two samples",
             )
-        if isinstance(controller, PDControllerSpec) and np.linalg.matrix_rank(axes, tol=1e-6) < 3:
+        axes = self.spacecraft.unit_wheel_axes()
+        rank = np.linalg.matrix_rank(axes, tol=1e-6)
+        if rank < 3:
             raise FieldError(
                 ("spacecraft", "wheels"),
                 "a 3-axis controller needs wheel axes spanning all three body axes; the axes of these "
-                f"{n_wheels} wheel(s) span only {np.linalg.matrix_rank(axes, tol=1e-6)}",
+                f"{len(axes)} wheel(s) span only {rank}",
             )
         return self
