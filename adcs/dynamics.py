@@ -39,6 +39,37 @@ import numpy as np
 from numba import njit
 
 from adcs.attitude import quat_derivative, quat_normalize_into
+from adcs.batching import batched
+from adcs.channels import ChannelSpec
+
+
+class TruthRecord(NamedTuple):
+    """The plant's true state at each frame sample, (N, T, ...)."""
+
+    omega_b: np.ndarray
+    q_bi: np.ndarray
+    wheel_speed: np.ndarray
+
+
+TRUTH_CHANNELS = (
+    ChannelSpec("omega_b", (3,), "rad/s", "body", "true body rate relative to inertial"),
+    ChannelSpec("q_bi", (4,), "1", "inertial->body", "true attitude quaternion [e1 e2 e3 eta]"),
+    ChannelSpec("wheel_speed", ("W",), "rad/s", "wheel axes", "wheel speed relative to the body"),
+)
+
+
+class LoadsRecord(NamedTuple):
+    """The torques that acted on the plant over each frame, (N, T, ...)."""
+
+    wheel_torque_motor: np.ndarray
+    ext_torque_b: np.ndarray
+
+
+LOADS_CHANNELS = (
+    ChannelSpec("wheel_torque_motor", ("W",), "N m", "wheel axes",
+                "delivered motor torque (frame mean, after saturation and friction compensation)"),
+    ChannelSpec("ext_torque_b", (3,), "N m", "body", "external torque at the frame start: scheduled + disturbances"),
+)
 
 
 class RigidBodyWheels(NamedTuple):
@@ -64,6 +95,28 @@ def make_rigid_body_wheels(inertia_b, wheel_axes_b, rotor_inertia, viscous_dampi
         wheel_axes_b=axes,
         rotor_inertia=rotor,
         viscous_damping=np.ascontiguousarray(viscous_damping, dtype=np.float64).reshape(-1),
+    )
+
+
+def plant_from_config(spacecraft, n_members: int) -> RigidBodyWheels:
+    """Batched plant parameters (N, ...) from the validated ``spacecraft`` section
+    (adcs.config.scenario_schema.SpacecraftSpec)."""
+    wheels = spacecraft.wheels
+    one = make_rigid_body_wheels(
+        spacecraft.inertia_kg_m2,
+        [w.axis_b for w in wheels],
+        [w.rotor_inertia_kg_m2 for w in wheels],
+        [w.viscous_damping_n_m_s for w in wheels],
+    )
+    return RigidBodyWheels(*(batched(a, n_members) for a in one))
+
+
+@njit(cache=True, inline="always")
+def member_plant(plant, b):
+    """Member b's parameters of a batched plant."""
+    return RigidBodyWheels(
+        plant.inertia_b[b], plant.inertia_s_inv_b[b], plant.wheel_axes_b[b], plant.rotor_inertia[b],
+        plant.viscous_damping[b],
     )
 
 

@@ -13,10 +13,10 @@ from adcs.config.build import BuiltScenario, build
 from adcs.config.loader import load_model
 from adcs.config.scenario_schema import Scenario
 from adcs.signals import Channel, Event, Signals, pointing_error, target_change_events
-from adcs.simulation import BatchRecord, fly
+from adcs.simulation import STAGE_CHANNELS, FlightRecord, fly
 
 
-#: rows of BatchRecord.disturbance_torque_b (adcs.environment.disturbances)
+#: rows of EnvironmentRecord.disturbance_torque_b (adcs.environment.disturbances)
 DISTURBANCE_NAMES = ("gravity_gradient", "aero", "srp", "magnetic")
 
 
@@ -29,30 +29,38 @@ def file_sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def record_to_signals(built: BuiltScenario, record: BatchRecord, provenance: dict) -> Signals:
-    """Name the kernel's arrays, add the derived error signals and the events."""
-    inp = built.inputs
+def stage_channels(record: FlightRecord, *, environment: bool) -> dict[str, Channel]:
+    """Every stage's recorded arrays as named channels, with the metadata of their specs
+    (adcs.channels). The environment stage's channels only for runs with an environment; its
+    disturbance rows become one channel per torque."""
+    channels = {}
+    for stage, (_, specs) in STAGE_CHANNELS.items():
+        if stage == "environment" and not environment:
+            continue
+        for spec, values in zip(specs, getattr(record, stage)):
+            if spec.name == "disturbance_torque_b":
+                for row, name in enumerate(DISTURBANCE_NAMES):
+                    channels[f"torque_{name}_b"] = Channel(values[:, :, row], spec.unit, spec.frame, f"{name.replace('_', ' ')} torque")
+            else:
+                channels[spec.name] = Channel(values, spec.unit, spec.frame, spec.description)
+    return channels
+
+
+def record_to_signals(built: BuiltScenario, record: FlightRecord, provenance: dict) -> Signals:
+    """Name the stages' arrays, add the derived error signals and the events."""
+    inp, truth = built.inputs, record.truth
     # h_b = I_b omega_b + sum_i J_i Omega_i a_i (adcs.dynamics)
-    h_b = np.einsum("nij,ntj->nti", inp.inertia_b, record.omega_b) + np.einsum(
-        "nw,ntw,nwi->nti", inp.rotor_inertia, record.wheel_speed, inp.wheel_axes_b
+    h_b = np.einsum("nij,ntj->nti", inp.plant.inertia_b, truth.omega_b) + np.einsum(
+        "nw,ntw,nwi->nti", inp.plant.rotor_inertia, truth.wheel_speed, inp.plant.wheel_axes_b
     )
-    h_i = np.einsum("ntji,ntj->nti", quat_to_matrix(record.q_bi), h_b)
-    ch = {
-        "q_bi": Channel(record.q_bi, "1", "inertial->body", "true attitude quaternion [e1 e2 e3 eta]"),
-        "omega_b": Channel(record.omega_b, "rad/s", "body", "true body rate relative to inertial"),
-        "wheel_speed": Channel(record.wheel_speed, "rad/s", "wheel axes", "wheel speed relative to the body"),
-        "wheel_torque_cmd": Channel(record.wheel_torque_cmd, "N m", "wheel axes", "commanded motor torque"),
-        "wheel_torque_motor": Channel(
-            record.wheel_torque_motor, "N m", "wheel axes", "delivered motor torque (frame mean, after saturation)"
-        ),
-        "torque_demand_b": Channel(record.torque_demand_b, "N m", "body", "controller body torque demand u_b"),
-        "ext_torque_b": Channel(record.ext_torque_b, "N m", "body", "external torque at the frame start"),
-        "q_ti": Channel(record.q_ti, "1", "inertial->target", "target attitude in force"),
-        "q_bt": Channel(record.q_bt, "1", "target->body", "error quaternion q_bi (x) q_ti^-1"),
-        "attitude_error": Channel(principal_angle(record.q_bt), "rad", "-", "principal angle of q_bt"),
+    h_i = np.einsum("ntji,ntj->nti", quat_to_matrix(truth.q_bi), h_b)
+    env = built.environment
+    ch = stage_channels(record, environment=env is not None)
+    q_bt = record.control.q_bt
+    ch |= {
+        "attitude_error": Channel(principal_angle(q_bt), "rad", "-", "principal angle of q_bt"),
         "h_i": Channel(h_i, "N m s", "inertial", "total angular momentum (body + wheels)"),
     }
-    env = built.environment
     if env is not None:
         shared = lambda a: a[None]  # environment channels are shared by every member: N = 1
         ch |= {
@@ -65,18 +73,13 @@ def record_to_signals(built: BuiltScenario, record: BatchRecord, provenance: dic
             "latitude": Channel(shared(np.deg2rad(env.lat_deg)), "rad", "WGS-84", "geodetic latitude"),
             "longitude": Channel(shared(np.deg2rad(env.lon_deg)), "rad", "WGS-84", "east longitude"),
             "altitude": Channel(shared(env.alt_m), "m", "WGS-84", "height above the ellipsoid"),
-            "b_b": Channel(record.b_b_t, "T", "body", "geomagnetic field in the body frame"),
         }
-        for row, name in enumerate(DISTURBANCE_NAMES):
-            ch[f"torque_{name}_b"] = Channel(
-                record.disturbance_torque_b[:, :, row], "N m", "body", f"{name.replace('_', ' ')} torque"
-            )
     for name, axis in built.body_axes_b.items():
         ch[f"pointing_error_{name}"] = Channel(
-            pointing_error(record.q_bt, axis), "rad", "-", f"angle between body axis {name} {axis.tolist()} and its target"
+            pointing_error(q_bt, axis), "rad", "-", f"angle between body axis {name} {axis.tolist()} and its target"
         )
     events = target_change_events(
-        built.t_s, inp.target_times, inp.target_q_ti[0], inp.x0[0, 3:7], built.body_axes_b
+        built.t_s, inp.targets.times, inp.targets.q_ti[0], inp.x0[0, 3:7], built.body_axes_b
     )
     if env is not None:
         for start, end in env.eclipse_windows():
@@ -98,4 +101,4 @@ def run_scenario(
         "seed": scenario.simulation.seed if seed is None else seed,
         "version": adcs.__version__,
     }
-    return built, record_to_signals(built, fly(built.inputs, built.disturbances), provenance)
+    return built, record_to_signals(built, fly(built.inputs), provenance)

@@ -58,9 +58,9 @@ def main() -> None:
     batch.x0[:, 3:7] = Rotation.random(args.batch, random_state=np.random.default_rng(1)).as_quat()
     wall_n = best_of(args.repeat, lambda: fly(batch))
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    substeps = args.duration / single.frame_s * single.n_sub
+    substeps = args.duration / single.timing.frame_s * single.timing.n_sub
 
-    print(f"scenario: {path.name}, {args.duration:g} s simulated, {single.n_sub} RK4 substeps per {single.frame_s:g} s frame")
+    print(f"scenario: {path.name}, {args.duration:g} s simulated, {single.timing.n_sub} RK4 substeps per {single.timing.frame_s:g} s frame")
     print(f"first call (JIT compile or cache load): {first:8.2f} s")
     print(f"batch of 1:    {wall_1 * 1e3:9.2f} ms  {args.duration / wall_1:12,.0f} sim-s/wall-s  ({wall_1 / substeps * 1e9:.0f} ns per substep)")
     agg = args.batch * args.duration / wall_n

@@ -14,7 +14,7 @@ Kinetic energy (rotor absolute axial rate a.w + Omega; the rotors' transverse in
 I_s): T = 1/2 w^T I_s w + 1/2 sum J (a.w + Omega)^2. Without motor torque and friction both h_i
 and T are invariants of the exact flow.
 
-All BatchInputs arrays are made writable C-contiguous copies (``_writable``): numba
+All FlightInputs arrays are made writable C-contiguous copies (``_writable``): numba
 specialises ``fly`` on array flags too (a read-only array is a different type), so a mix would
 compile the ~30 s kernel more than once.
 """
@@ -28,8 +28,12 @@ import numpy as np
 import pytest
 
 from adcs.attitude import quat_from_axis_angle, quat_multiply, quat_to_matrix
-from adcs.dynamics import make_rigid_body_wheels
-from adcs.simulation import CONTROLLER_OPEN_LOOP, BatchInputs, fly
+from adcs.actuators.reaction_wheel import WheelDrive
+from adcs.dynamics import RigidBodyWheels, make_rigid_body_wheels
+from adcs.environment.stage import ExternalTorque, environment_arrays
+from adcs.fsw.control import CONTROLLER_OPEN_LOOP, ControllerParams
+from adcs.fsw.guidance import TargetSchedule
+from adcs.simulation import Timing, fly
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -57,16 +61,8 @@ def _unit(q):
     return q / np.linalg.norm(q)
 
 
-# BatchInputs fields with a leading member axis (the rest is shared by the batch)
-PER_MEMBER = (
-    "x0", "inertia_b", "inertia_s_inv_b", "wheel_axes_b", "rotor_inertia", "viscous_damping", "max_torque",
-    "max_speed", "friction_compensation", "kd", "kp", "wheel_from_body", "target_q_ti", "command_torque",
-    "ext_torque_b",
-)
-
-
 def _scenario_inputs(batch_size):
-    """BatchInputs of the bundled CanX-4&5 slew through adcs.config.build, as writable copies."""
+    """FlightInputs of the bundled CanX-4&5 slew through adcs.config.build, as writable copies."""
     from adcs.config.build import build
     from adcs.config.loader import load_model
     from adcs.config.scenario_schema import Scenario
@@ -105,7 +101,7 @@ def make_inputs(
     command_times=(0.0,),
     command_torque=None,
 ):
-    """BatchInputs of ONE member flying open loop (commands from the table, zero by default),
+    """FlightInputs of ONE member flying open loop (commands from the table, zero by default),
     no external torque, environment off."""
     axes = np.asarray(axes, float).reshape(-1, 3)
     n_w = axes.shape[0]
@@ -115,59 +111,57 @@ def make_inputs(
     shape = (len(command_times), n_w)
     cmd = np.zeros(shape) if command_torque is None else np.reshape(command_torque, shape)
     one = lambda a: _arr(np.asarray(a, float)[None])  # noqa: E731
-    mine = dict(
-        x0=one(np.concatenate([omega0, _unit(q0), speeds0])),
-        inertia_b=one(plant.inertia_b),
-        inertia_s_inv_b=one(plant.inertia_s_inv_b),
-        wheel_axes_b=one(plant.wheel_axes_b.reshape(n_w, 3)),
-        rotor_inertia=one(plant.rotor_inertia),
-        viscous_damping=one(plant.viscous_damping),
-        max_torque=one(np.broadcast_to(max_torque, (n_w,))),
-        max_speed=one(np.broadcast_to(max_speed, (n_w,))),
-        friction_compensation=one(np.broadcast_to(compensation, (n_w,))),
-        kd=one(np.zeros(3)),
-        kp=one(np.zeros(3)),
-        wheel_from_body=one(np.zeros((n_w, 3))),
-        target_times=_arr([np.inf]),
-        target_q_ti=one(_unit(q0)[None]),
-        command_times=_arr(command_times),
-        command_torque=one(cmd),
-        ext_torque_times=_arr([0.0]),
-        ext_torque_b=one(np.zeros((1, 3))),
-        controller=CONTROLLER_OPEN_LOOP,
-        frame_s=float(frame_s),
-        n_frames=int(n_frames),
-        n_sub=int(n_sub),
-    )
     base = _base_inputs()
-    fields = {}
-    for name in BatchInputs._fields:
-        if name in mine:
-            fields[name] = mine[name]
-        elif name == "env_on":
-            fields[name] = False  # torque-free: no orbit, no disturbance torques
-        elif name.startswith("env_") and isinstance(getattr(base, name), np.ndarray):
-            shape = getattr(base, name).shape
-            fields[name] = np.zeros((n_frames + 1,) + shape[1:])  # frame grid, unused when env is off
-        else:
-            fields[name] = _writable(getattr(base, name))
-    return BatchInputs(**fields)
+    return base._replace(
+        timing=Timing(frame_s=float(frame_s), n_frames=int(n_frames), n_sub=int(n_sub)),
+        x0=one(np.concatenate([omega0, _unit(q0), speeds0])),
+        plant=RigidBodyWheels(*(one(a) for a in plant)),
+        drive=WheelDrive(
+            max_torque=one(np.broadcast_to(max_torque, (n_w,))),
+            max_speed=one(np.broadcast_to(max_speed, (n_w,))),
+            viscous_damping=one(plant.viscous_damping),
+            friction_compensation=one(np.broadcast_to(compensation, (n_w,))),
+        ),
+        targets=TargetSchedule(_arr([np.inf]), one(_unit(q0)[None])),
+        controller=ControllerParams(
+            kind=CONTROLLER_OPEN_LOOP, kd=one(np.zeros(3)), kp=one(np.zeros(3)), wheel_from_body=one(np.zeros((n_w, 3))),
+            command_times=_arr(command_times), command_torque=one(cmd),
+        ),
+        external=ExternalTorque(_arr([0.0]), one(np.zeros((1, 3)))),
+        environment=environment_arrays(None, int(n_frames) + 1),  # torque-free: no orbit, no disturbances
+    )
 
 
 def member(inputs, b):
-    """Member b of a batch as a batch of one."""
-    return inputs._replace(**{name: _arr(getattr(inputs, name)[b : b + 1]) for name in PER_MEMBER})
+    """Member b of a batch as a batch of one (every per-member array sliced; shared ones kept)."""
+    own = lambda a: _arr(a[b : b + 1])  # noqa: E731
+    return inputs._replace(
+        x0=own(inputs.x0),
+        plant=RigidBodyWheels(*(own(a) for a in inputs.plant)),
+        drive=WheelDrive(*(own(a) for a in inputs.drive)),
+        targets=inputs.targets._replace(q_ti=own(inputs.targets.q_ti)),
+        controller=inputs.controller._replace(
+            kd=own(inputs.controller.kd), kp=own(inputs.controller.kp),
+            wheel_from_body=own(inputs.controller.wheel_from_body), command_torque=own(inputs.controller.command_torque),
+        ),
+        external=inputs.external._replace(torque_b=own(inputs.external.torque_b)),
+    )
+
+
+def record_arrays(rec):
+    """{"stage.channel": (N, T, ...) array} of a FlightRecord."""
+    return {f"{stage}.{name}": arr for stage, part in zip(rec._fields, rec) for name, arr in zip(part._fields, part)}
 
 
 def invariants(inputs, rec, b=0):
     """(h_i (T, 3), kinetic energy (T,)) of member b from the recorded truth."""
-    ib = inputs.inertia_b[b]
-    axes = inputs.wheel_axes_b[b]
-    j = inputs.rotor_inertia[b]
-    w = rec.omega_b[b]
-    speed = rec.wheel_speed[b]
+    ib = inputs.plant.inertia_b[b]
+    axes = inputs.plant.wheel_axes_b[b]
+    j = inputs.plant.rotor_inertia[b]
+    w = rec.truth.omega_b[b]
+    speed = rec.truth.wheel_speed[b]
     h_b = w @ ib.T + (speed * j) @ axes
-    C_bi = quat_to_matrix(rec.q_bi[b])
+    C_bi = quat_to_matrix(rec.truth.q_bi[b])
     h_i = np.einsum("tji,tj->ti", C_bi, h_b)  # h_i = C_bi^T h_b
     i_s = ib - np.einsum("i,ij,ik->jk", j, axes, axes)
     energy = 0.5 * np.einsum("ti,ij,tj->t", w, i_s, w) + 0.5 * np.sum(j * (w @ axes.T + speed) ** 2, axis=1)
@@ -175,7 +169,7 @@ def invariants(inputs, rec, b=0):
 
 
 def times(inputs):
-    return np.arange(inputs.n_frames + 1) * inputs.frame_s
+    return np.arange(inputs.timing.n_frames + 1) * inputs.timing.frame_s
 
 
 # ---------------------------------------------------------------------------------------------
@@ -200,7 +194,7 @@ def test_torque_free_conserves_inertial_momentum_and_energy(axes, speeds):
     h_i, energy = invariants(inp, rec)
     h_err = np.max(np.linalg.norm(h_i - h_i[0], axis=1)) / np.linalg.norm(h_i[0])
     t_err = np.max(np.abs(energy - energy[0])) / energy[0]
-    q_err = np.max(np.abs(np.linalg.norm(rec.q_bi[0], axis=1) - 1.0))
+    q_err = np.max(np.abs(np.linalg.norm(rec.truth.q_bi[0], axis=1) - 1.0))
     # RK4 at dt = 0.1 s on motion whose fastest rate is ~0.1 rad/s: local error
     # ~(0.01)^5/120 ~ 1e-13 per step, 1e4 steps -> ~1e-9 worst case; measured 6e-12 / 1.9e-11
     # (h_i, three / four wheels) and 1.2e-14 / 7.5e-15 (T). 1e-9 relative is the brief's
@@ -210,10 +204,10 @@ def test_torque_free_conserves_inertial_momentum_and_energy(axes, speeds):
     assert q_err < 1e-12, q_err
     # the case is not trivial: the body really tumbles (the attitude moves a lot) and the
     # wheels exchange momentum with the body (their relative speeds change)
-    assert np.max(np.abs(rec.omega_b[0] - W0)) > 1e-2
-    assert np.max(np.abs(rec.wheel_speed[0] - speeds)) > 1e-2
+    assert np.max(np.abs(rec.truth.omega_b[0] - W0)) > 1e-2
+    assert np.max(np.abs(rec.truth.wheel_speed[0] - speeds)) > 1e-2
     # and without friction/torque the rotors' ABSOLUTE axial rates are constants
-    abs_rate = rec.omega_b[0] @ inp.wheel_axes_b[0].T + rec.wheel_speed[0]
+    abs_rate = rec.truth.omega_b[0] @ inp.plant.wheel_axes_b[0].T + rec.truth.wheel_speed[0]
     np.testing.assert_allclose(abs_rate, np.broadcast_to(abs_rate[0], abs_rate.shape), rtol=0, atol=1e-9)
 
 
@@ -222,7 +216,7 @@ def test_invariants_detect_a_wrong_plant():
     # (as if the wheel momentum were left out) is NOT conserved -> the metric can fail.
     inp = make_inputs(INERTIA, np.eye(3), W0, Q0, np.array([25.0, -32.0, 40.0]), n_frames=300)
     rec = fly(inp)
-    wrong = inp._replace(rotor_inertia=_arr(0.5 * inp.rotor_inertia))
+    wrong = inp._replace(plant=inp.plant._replace(rotor_inertia=_arr(0.5 * inp.plant.rotor_inertia)))
     h_i, _ = invariants(wrong, rec)
     assert np.max(np.linalg.norm(h_i - h_i[0], axis=1)) / np.linalg.norm(h_i[0]) > 1e-3
 
@@ -245,12 +239,12 @@ def nutation_closed_form(t, w0, i_t, i_a):
 def check_nutation(inp, rec, i_t, i_a, w0):
     t = times(inp)
     expected, lam = nutation_closed_form(t, w0, i_t, i_a)
-    rate_err = np.max(np.abs(rec.omega_b[0] - expected))
+    rate_err = np.max(np.abs(rec.truth.omega_b[0] - expected))
     # attitude: h_i is fixed; the symmetry axis b3 cones about it at the constant nutation
     # angle theta (tan theta = I_t |w_t| / (I_a w3)) with inertial precession rate |h| / I_t
     h_b0 = np.array([i_t * w0[0], i_t * w0[1], i_a * w0[2]])
     h_mag = np.linalg.norm(h_b0)
-    C_bi = quat_to_matrix(rec.q_bi[0])
+    C_bi = quat_to_matrix(rec.truth.q_bi[0])
     b3_i = C_bi[:, 2, :]  # row 3 of C_bi = body z in inertial components
     h_i = C_bi[0].T @ h_b0
     h_hat = h_i / h_mag
@@ -301,7 +295,7 @@ def test_axisymmetric_body_with_inertially_idle_rotors_matches_closed_form():
     # J w3 / I_t = 2.6e-4 rad/s, which after 400 s puts the rates 5.2e-3 rad/s off (measured)
     rec0 = fly(inp._replace(x0=_arr(np.concatenate([W0_AXI, [0, 0, 0, 1], np.zeros(3)])[None])))
     expected, _ = nutation_closed_form(times(inp), W0_AXI, I_T, I_A)
-    assert np.max(np.abs(rec0.omega_b[0] - expected)) > 1e-6
+    assert np.max(np.abs(rec0.truth.omega_b[0] - expected)) > 1e-6
 
 
 # ---------------------------------------------------------------------------------------------
@@ -321,17 +315,17 @@ def test_constant_motor_torque_exchanges_momentum_in_closed_form():
     inp = make_inputs(inertia, [[1.0, 0.0, 0.0]], np.zeros(3), [0, 0, 0, 1], np.zeros(1), command_torque=[tau], n_frames=30)
     rec = fly(inp)
     t = times(inp)
-    np.testing.assert_allclose(rec.omega_b[0, :, 0], -tau * t / (i1 - J_ROTOR), rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(rec.omega_b[0, :, 1:], 0.0, atol=1e-15)
-    np.testing.assert_allclose(rec.wheel_speed[0, :, 0], tau * t * (1 / J_ROTOR + 1 / (i1 - J_ROTOR)), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(rec.truth.omega_b[0, :, 0], -tau * t / (i1 - J_ROTOR), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(rec.truth.omega_b[0, :, 1:], 0.0, atol=1e-15)
+    np.testing.assert_allclose(rec.truth.wheel_speed[0, :, 0], tau * t * (1 / J_ROTOR + 1 / (i1 - J_ROTOR)), rtol=1e-12, atol=1e-12)
     # momentum bookkeeping: rotor (absolute) J (a.w + Omega) = +tau t, body I_s w = -tau t
-    rotor = J_ROTOR * (rec.omega_b[0, :, 0] + rec.wheel_speed[0, :, 0])
-    body = (i1 - J_ROTOR) * rec.omega_b[0, :, 0]
+    rotor = J_ROTOR * (rec.truth.omega_b[0, :, 0] + rec.truth.wheel_speed[0, :, 0])
+    body = (i1 - J_ROTOR) * rec.truth.omega_b[0, :, 0]
     np.testing.assert_allclose(rotor, tau * t, rtol=1e-12, atol=1e-18)
     np.testing.assert_allclose(body, -tau * t, rtol=1e-12, atol=1e-18)
     h_i, _ = invariants(inp, rec)
     assert np.max(np.abs(h_i)) < 1e-15 * tau * t[-1] * 1e3  # total stays 0 (rounding of +-3e-3)
-    np.testing.assert_allclose(rec.wheel_torque_motor[0, :, 0], tau, rtol=1e-14)
+    np.testing.assert_allclose(rec.loads.wheel_torque_motor[0, :, 0], tau, rtol=1e-14)
 
 
 def test_motor_torque_in_tumbling_nondiagonal_body_keeps_inertial_momentum():
@@ -350,7 +344,7 @@ def test_motor_torque_in_tumbling_nondiagonal_body_keeps_inertial_momentum():
     assert np.max(np.linalg.norm(h_i - h_i[0], axis=1)) / np.linalg.norm(h_i[0]) < 1e-9  # as in the torque-free case
     assert abs(energy[-1] - energy[0]) / energy[0] > 0.1  # the motors really did work (+42 %)
     # the absolute axial rate of wheel 2 grows as tau / J (its own torque), independent of the body
-    abs_rate = rec.omega_b[0] @ axes.T + rec.wheel_speed[0]
+    abs_rate = rec.truth.omega_b[0] @ axes.T + rec.truth.wheel_speed[0]
     t = times(inp)
     np.testing.assert_allclose(abs_rate[:, 1] - abs_rate[0, 1], 1e-5 * t / J_ROTOR, rtol=1e-10, atol=1e-10)
     np.testing.assert_allclose(abs_rate[:, 3] - abs_rate[0, 3], -5e-6 * t / J_ROTOR, rtol=1e-10, atol=1e-10)
@@ -384,10 +378,10 @@ def test_viscous_coast_down_and_reference_damping_estimate():
     rec = fly(inp)
     t = times(inp)
     j_eff = J_ROTOR * (i1 - J_ROTOR) / i1
-    speed = rec.wheel_speed[0, :, 0]
+    speed = rec.truth.wheel_speed[0, :, 0]
     # slow (time constant 516 s) and smooth: RK4 at dt = 1 s is exact to ~(dt/tau)^5 ~ 1e-14
     np.testing.assert_allclose(speed, omega0 * np.exp(-b_true * t / j_eff), rtol=1e-10)
-    np.testing.assert_allclose(rec.omega_b[0, :, 0], J_ROTOR * (omega0 - speed) / i1, rtol=1e-10, atol=1e-15)
+    np.testing.assert_allclose(rec.truth.omega_b[0, :, 0], J_ROTOR * (omega0 - speed) / i1, rtol=1e-10, atol=1e-15)
     # the naive J/B exponential is measurably different (by the factor above, ~1e-3 at t = 1000 s)
     naive = omega0 * np.exp(-b_true * t / J_ROTOR)
     assert np.max(np.abs(speed - naive) / naive) > 5e-4
@@ -397,7 +391,7 @@ def test_viscous_coast_down_and_reference_damping_estimate():
     assert b_est == pytest.approx(b_true, rel=1e-2)
     assert b_est / b_true == pytest.approx(i1 / (i1 - J_ROTOR), rel=1e-9)  # the bias, exactly
     # no motor torque was delivered (bare motor, zero command)
-    np.testing.assert_array_equal(rec.wheel_torque_motor[0], 0.0)
+    np.testing.assert_array_equal(rec.loads.wheel_torque_motor[0], 0.0)
 
 
 def test_friction_compensation_delivers_the_net_command():
@@ -409,12 +403,12 @@ def test_friction_compensation_delivers_the_net_command():
     # The motor torque is held per substep at B Omega(substep start), and Omega does not move,
     # so the net rotor torque B Omega_start - B Omega(t) is identically 0: measured exactly 0
     # change in speed and body rate (1e-12 allows rounding in other builds).
-    np.testing.assert_allclose(rec.wheel_speed[0, :, 0], omega0, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(rec.omega_b[0], 0.0, atol=1e-15)
-    np.testing.assert_allclose(rec.wheel_torque_motor[0, :-1, 0], b * omega0, rtol=1e-14)
+    np.testing.assert_allclose(rec.truth.wheel_speed[0, :, 0], omega0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rec.truth.omega_b[0], 0.0, atol=1e-15)
+    np.testing.assert_allclose(rec.loads.wheel_torque_motor[0, :-1, 0], b * omega0, rtol=1e-14)
     # and without compensation the same wheel visibly slows (B Omega0 t / J = 0.058 rad/s in 100 s)
-    bare = fly(inp._replace(friction_compensation=_arr(np.zeros((1, 1)))))
-    assert omega0 - bare.wheel_speed[0, -1, 0] > 0.05
+    bare = fly(inp._replace(drive=inp.drive._replace(friction_compensation=_arr(np.zeros((1, 1))))))
+    assert omega0 - bare.truth.wheel_speed[0, -1, 0] > 0.05
 
 
 # ---------------------------------------------------------------------------------------------
@@ -435,14 +429,14 @@ def test_torque_command_above_limit_is_clipped():
         n_frames=10,
     )
     rec = fly(inp)
-    np.testing.assert_allclose(rec.wheel_torque_cmd[0, 0], [5e-3, -7e-3, 1e-3], rtol=0)  # command as issued
+    np.testing.assert_allclose(rec.control.wheel_torque_cmd[0, 0], [5e-3, -7e-3, 1e-3], rtol=0)  # command as issued
     # delivered: +-max (frame mean of 10 identical substep values: exact up to the 1e-16 of the sum)
-    np.testing.assert_allclose(rec.wheel_torque_motor[0, :, 0], tau_max, rtol=1e-14)
-    np.testing.assert_allclose(rec.wheel_torque_motor[0, :, 1], -tau_max, rtol=1e-14)
-    np.testing.assert_allclose(rec.wheel_torque_motor[0, :, 2], 1e-3, rtol=1e-14)  # under the limit: as commanded
+    np.testing.assert_allclose(rec.loads.wheel_torque_motor[0, :, 0], tau_max, rtol=1e-14)
+    np.testing.assert_allclose(rec.loads.wheel_torque_motor[0, :, 1], -tau_max, rtol=1e-14)
+    np.testing.assert_allclose(rec.loads.wheel_torque_motor[0, :, 2], 1e-3, rtol=1e-14)  # under the limit: as commanded
     # and the body responds to the clipped torque (h_b = 0, decoupled axes, closed form as above)
     t = times(inp)
-    np.testing.assert_allclose(rec.omega_b[0, :, 0], -tau_max * t / (i1 - J_ROTOR), rtol=1e-12, atol=1e-16)
+    np.testing.assert_allclose(rec.truth.omega_b[0, :, 0], -tau_max * t / (i1 - J_ROTOR), rtol=1e-12, atol=1e-16)
 
 
 def test_wheel_at_max_speed_stops_accelerating():
@@ -463,18 +457,18 @@ def test_wheel_at_max_speed_stops_accelerating():
         n_frames=30,
     )
     rec = fly(inp)
-    speed = rec.wheel_speed[0, :, 0]
+    speed = rec.truth.wheel_speed[0, :, 0]
     accel = tau * (1.0 / J_ROTOR + 1.0 / (i1 - J_ROTOR))
-    dt = inp.frame_s / inp.n_sub
+    dt = inp.timing.frame_s / inp.timing.n_sub
     assert speed.max() <= w_max + accel * dt * (1 + 1e-12)
     assert speed[1] > w_max  # it did reach the limit within the first frame
     # from frame 2 to 20 it holds: speed constant (no torque, no friction) and motor torque 0
     np.testing.assert_allclose(speed[2:21], speed[2], rtol=0, atol=1e-12)
-    np.testing.assert_array_equal(rec.wheel_torque_motor[0, 1:20, 0], 0.0)
+    np.testing.assert_array_equal(rec.loads.wheel_torque_motor[0, 1:20, 0], 0.0)
     # and the body stopped accelerating too
-    np.testing.assert_allclose(rec.omega_b[0, 2:21, 0], rec.omega_b[0, 2, 0], atol=1e-15)
+    np.testing.assert_allclose(rec.truth.omega_b[0, 2:21, 0], rec.truth.omega_b[0, 2, 0], atol=1e-15)
     # a spin-DOWN command at the limit is delivered (the gate only blocks further spin-up)
-    np.testing.assert_allclose(rec.wheel_torque_motor[0, 20:-1, 0], -tau, rtol=1e-14)
+    np.testing.assert_allclose(rec.loads.wheel_torque_motor[0, 20:-1, 0], -tau, rtol=1e-14)
     assert speed[-1] < w_max
 
 
@@ -485,32 +479,33 @@ def test_wheel_at_max_speed_stops_accelerating():
 
 def test_same_inputs_give_bit_identical_results():
     inp = _scenario_inputs(1)  # closed-loop PD slew: exercises the whole frame loop
-    inp = inp._replace(n_frames=60)
+    inp = inp._replace(timing=inp.timing._replace(n_frames=60))
     a, b = fly(inp), fly(inp)
-    for name, x, y in zip(a._fields, a, b):
+    for (name, x), y in zip(record_arrays(a).items(), record_arrays(b).values()):
         assert np.array_equal(x, y), name
-    assert np.max(np.abs(a.omega_b)) > 1e-3  # it really slewed
+    assert np.max(np.abs(a.truth.omega_b)) > 1e-3  # it really slewed
 
 
 def test_batch_members_are_independent():
-    inp = _scenario_inputs(3)._replace(n_frames=60)
+    inp = _scenario_inputs(3)
+    inp = inp._replace(timing=inp.timing._replace(n_frames=60))
     # three different members: initial attitude, rates, wheel speeds and inertia all differ
     x0 = inp.x0.copy()
     x0[1, 3:7] = quat_multiply(quat_from_axis_angle([1.0, 0.0, 0.0], 0.3), x0[1, 3:7])
     x0[2, 0:3] = [0.01, -0.02, 0.005]
     x0[2, 7:] = [10.0, -20.0, 30.0]
-    inertia = inp.inertia_b.copy()
+    inertia = inp.plant.inertia_b.copy()
     inertia[2] *= 1.2
-    plant = make_rigid_body_wheels(inertia[2], inp.wheel_axes_b[2], inp.rotor_inertia[2], inp.viscous_damping[2])
-    inv = inp.inertia_s_inv_b.copy()
+    plant = make_rigid_body_wheels(inertia[2], inp.plant.wheel_axes_b[2], inp.plant.rotor_inertia[2], inp.plant.viscous_damping[2])
+    inv = inp.plant.inertia_s_inv_b.copy()
     inv[2] = plant.inertia_s_inv_b
-    inp = inp._replace(x0=x0, inertia_b=inertia, inertia_s_inv_b=inv)
+    inp = inp._replace(x0=x0, plant=inp.plant._replace(inertia_b=inertia, inertia_s_inv_b=inv))
     batch = fly(inp)
-    assert not np.array_equal(batch.omega_b[0], batch.omega_b[1])
-    assert not np.array_equal(batch.omega_b[0], batch.omega_b[2])
+    assert not np.array_equal(batch.truth.omega_b[0], batch.truth.omega_b[1])
+    assert not np.array_equal(batch.truth.omega_b[0], batch.truth.omega_b[2])
     for b in range(3):
         alone = fly(member(inp, b))
-        for name, x, y in zip(batch._fields, batch, alone):
+        for (name, x), y in zip(record_arrays(batch).items(), record_arrays(alone).values()):
             assert np.array_equal(x[b], y[0]), (b, name)
 
 
@@ -530,7 +525,7 @@ def test_rk4_is_fourth_order():
         speeds = np.array([25.0, -32.0, 40.0, 30.0])
         inp = make_inputs(INERTIA, axes, 2 * W0, Q0, speeds, frame_s=10.0, n_frames=20, n_sub=n_sub)
         rec = fly(inp)
-        return np.concatenate([rec.omega_b[0, -1], rec.q_bi[0, -1], 1e-3 * rec.wheel_speed[0, -1]])
+        return np.concatenate([rec.truth.omega_b[0, -1], rec.truth.q_bi[0, -1], 1e-3 * rec.truth.wheel_speed[0, -1]])
 
     ref = final_state(640)
     errs = [np.max(np.abs(final_state(n) - ref)) for n in (5, 10, 20, 40)]

@@ -29,6 +29,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from adcs.batching import batched
+from adcs.config.units import MILLI, RPM
+
 
 class WheelDrive(NamedTuple):
     """Drive parameters of the wheels of one member, (n_wheels,) each, SI."""
@@ -37,6 +40,22 @@ class WheelDrive(NamedTuple):
     max_speed: np.ndarray  # rad/s
     viscous_damping: np.ndarray  # N m s/rad, B
     friction_compensation: np.ndarray  # 1.0: the torque loop supplies B Omega; 0.0: bare motor
+
+
+def drive_from_config(wheels, n_members: int) -> WheelDrive:
+    """Batched drive parameters (N, W) from the validated ``spacecraft.wheels`` list."""
+    return WheelDrive(
+        max_torque=batched([w.max_torque_mn_m * MILLI for w in wheels], n_members),
+        max_speed=batched([w.max_speed_rpm * RPM for w in wheels], n_members),
+        viscous_damping=batched([w.viscous_damping_n_m_s for w in wheels], n_members),
+        friction_compensation=batched([1.0 if w.friction_compensation else 0.0 for w in wheels], n_members),
+    )
+
+
+@njit(cache=True, inline="always")
+def member_drive(drive, b):
+    """Member b's parameters of a batched drive."""
+    return WheelDrive(drive.max_torque[b], drive.max_speed[b], drive.viscous_damping[b], drive.friction_compensation[b])
 
 
 @njit(cache=True, inline="always")

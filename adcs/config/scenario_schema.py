@@ -15,9 +15,11 @@ from typing import Annotated, Literal, Union
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
+from adcs.attitude import quat_from_axis_angle
 from adcs.config.budget import MAX_SUBSTEPS_PER_FRAME, estimate_run_bytes, human_bytes, memory_budget_bytes
 from adcs.config.environment_schema import EnvironmentConfig
 from adcs.config.loader import ConfigModel as Strict, FieldError
+from adcs.config.units import DEG
 
 Vec3 = tuple[float, float, float]
 
@@ -53,6 +55,14 @@ class AttitudeSpec(Strict):
         else:
             _unit_vector_check(self.axis, "axis")
         return self
+
+
+    def as_quaternion(self) -> np.ndarray:
+        """[e1 e2 e3 eta] of this attitude (normalised)."""
+        if self.quaternion is not None:
+            q = np.array(self.quaternion, dtype=float)
+            return q / np.linalg.norm(q)
+        return quat_from_axis_angle(self.axis, self.angle_deg * DEG)
 
 
 IDENTITY = AttitudeSpec(quaternion=(0.0, 0.0, 0.0, 1.0))
