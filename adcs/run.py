@@ -92,13 +92,13 @@ def run_scenario(
     scenario: Scenario, scenario_path: Path, *, seed: int | None = None, built: BuiltScenario | None = None
 ) -> tuple[BuiltScenario, Signals]:
     """Fly one scenario (a batch of one), building it first unless ``built`` (its build, done
-    in a validation pass) is given; ``seed`` overrides the scenario's."""
+    in a validation pass with the same seed) is given; ``seed`` overrides the scenario's."""
     scenario_path = Path(scenario_path)
-    built = build(scenario, scenario_path.parent) if built is None else built
+    built = build(scenario, scenario_path.parent, seed=seed) if built is None else built
     provenance = {
         "scenario": str(scenario_path),
         "scenario_sha256": file_sha256(scenario_path),
-        "seed": scenario.simulation.seed if seed is None else seed,
+        "seed": built.seed,
         "version": adcs.__version__,
     }
     return built, record_to_signals(built, fly(built.inputs), provenance)

@@ -11,8 +11,9 @@ the package of its model:
          target    -> q_ti from the schedule                                (adcs.fsw.guidance)
          control   -> q_bt, u_b, wheel torque commands                      (adcs.fsw.control)
     3. the commands are held (zero-order hold) over the frame; n_sub RK4 substeps integrate
-       the plant (adcs.dynamics), with at each substep start the delivered motor torque
-       (adcs.actuators.reaction_wheel) and the external torque: the scheduled one plus, with
+       the plant (adcs.dynamics), with at each substep start the delivered motor torque (the
+       wheels' torque loops advance with the substep; adcs.actuators.reaction_wheel) and the
+       external torque: the scheduled one plus, with
        an environment, the disturbance torques from the actual attitude (adcs.environment.stage).
 
 Each model contributes a parameter tuple (SI arrays with a leading batch axis N, built by its
@@ -38,7 +39,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from adcs.actuators.reaction_wheel import WheelDrive, member_drive, wheel_motor_torque_into
+from adcs.actuators.reaction_wheel import (
+    WHEEL_CHANNELS, WheelDrive, WheelRecord, member_drive, wheel_motor_torque_into, wheel_speed_reading_into,
+)
 from adcs.attitude import rotate_into
 from adcs.channels import allocate, floats_per_sample
 from adcs.dynamics import (
@@ -64,6 +67,7 @@ class FlightInputs(NamedTuple):
     """Everything the kernel reads, one parameter tuple per model. SI units."""
 
     timing: Timing
+    member_keys: np.ndarray  # (N,) uint64 noise keys (adcs.noise.member_keys)
     x0: np.ndarray  # (N, 7 + W) initial [omega_b, q_bi, Omega]
     plant: RigidBodyWheels  # (N, ...) arrays
     drive: WheelDrive  # (N, W) arrays
@@ -90,6 +94,7 @@ class FlightRecord(NamedTuple):
     estimate: EstimateRecord
     target: TargetRecord
     control: ControlRecord
+    wheels: WheelRecord
     loads: LoadsRecord
     environment: EnvironmentRecord
 
@@ -100,6 +105,7 @@ STAGE_CHANNELS = {
     "estimate": (EstimateRecord, ESTIMATE_CHANNELS),
     "target": (TargetRecord, TARGET_CHANNELS),
     "control": (ControlRecord, CONTROL_CHANNELS),
+    "wheels": (WheelRecord, WHEEL_CHANNELS),
     "loads": (LoadsRecord, LOADS_CHANNELS),
     "environment": (EnvironmentRecord, ENVIRONMENT_CHANNELS),
 }
@@ -119,9 +125,10 @@ def record_floats_per_sample(n_wheels: int) -> int:
 
 
 @njit(cache=True)
-def _fly_member(b, timing, x0, plant_n, drive_n, estimator, targets, controller, external, env, shared_disturbances,
-                truth, estimate, target, control, loads, environment):
+def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets, controller, external, env, shared_disturbances,
+                truth, estimate, target, control, wheels, loads, environment):
     n_wheels = x0.shape[1] - 7
+    key = member_keys[b]
     plant = member_plant(plant_n, b)
     drive = member_drive(drive_n, b)
     d = shared_disturbances
@@ -143,6 +150,8 @@ def _fly_member(b, timing, x0, plant_n, drive_n, estimator, targets, controller,
     u_b = np.zeros(3)
     tau_cmd = np.zeros(n_wheels)
     tau_motor = np.zeros(n_wheels)
+    tau_applied = np.zeros(n_wheels)
+    lag_state = np.zeros((n_wheels, 2))  # wheel torque loops, [tau_l, dtau_l/dt], start at rest
     tau_sum = np.zeros(n_wheels)
     tau_ext = np.zeros(3)
     i_target = -1
@@ -155,6 +164,7 @@ def _fly_member(b, timing, x0, plant_n, drive_n, estimator, targets, controller,
         truth.omega_b[b, k] = x[0:3]
         truth.q_bi[b, k] = x[3:7]
         truth.wheel_speed[b, k] = x[7:]
+        wheel_speed_reading_into(drive, key, k, x[7:], t_k, wheels.wheel_speed_meas[b, k])
         # 2. flight software: estimate -> target -> control
         estimate_into(estimator, x, q_bi_est, omega_b_est)
         i_target = target_into(targets, b, t_k, i_target, q_hold, q_ti)
@@ -181,20 +191,20 @@ def _fly_member(b, timing, x0, plant_n, drive_n, estimator, targets, controller,
                     rotate_into(c_bi, scratch[2], environment.b_b[b, k])
             if s == 0:
                 loads.ext_torque_b[b, k] = tau_ext
-            wheel_motor_torque_into(tau_cmd, x[7:], drive, tau_motor)
+            wheel_motor_torque_into(tau_cmd, x[7:], drive, lag_state, t_k + s * dt, tau_motor, tau_applied)
             tau_sum += tau_motor
             if k < timing.n_frames:
-                rk4_step_into(x, dt, tau_motor, tau_ext, plant, work, x_next)
+                rk4_step_into(x, dt, tau_applied, tau_ext, plant, work, x_next)
                 x[:] = x_next
         loads.wheel_torque_motor[b, k] = tau_sum / n_steps
 
 
 @njit(cache=True, parallel=True)
-def _fly_batch(timing, x0, plant, drive, estimator, targets, controller, external, env, disturbances,
-               truth, estimate, target, control, loads, environment):
+def _fly_batch(timing, member_keys, x0, plant, drive, estimator, targets, controller, external, env, disturbances,
+               truth, estimate, target, control, wheels, loads, environment):
     for b in prange(x0.shape[0]):
-        _fly_member(b, timing, x0, plant, drive, estimator, targets, controller, external, env, disturbances,
-                    truth, estimate, target, control, loads, environment)
+        _fly_member(b, timing, member_keys, x0, plant, drive, estimator, targets, controller, external, env, disturbances,
+                    truth, estimate, target, control, wheels, loads, environment)
 
 
 def fly(inputs: FlightInputs) -> FlightRecord:

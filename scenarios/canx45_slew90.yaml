@@ -46,12 +46,14 @@ flight_software:
   estimator: truth        # sensors and the EKF come later
   controller:
     type: pd              # CanX-4&5 uses PD (reference section 7)
-    # DESIGN CHOICE: the specification is 2 % settling <= 50 s with 5 % overshoot. Designed
-    # for exactly 50 s, the 90 deg slew settles in ~55 s: the rule Ts = 4/(zeta wn) is 3.4 %
-    # optimistic at zeta = 0.69 and the 25 rad/s wheel bias (gyric coupling |h|/I = 0.027
-    # rad/s, a quarter of wn) slows the slowest closed-loop mode (design report). The design
-    # spec therefore carries margin against the requirement.
-    settling_time_s: 40.0
+    # DESIGN CHOICE: the specification is 2 % settling <= 50 s with 5 % overshoot. With ideal
+    # wheels a 40 s design settled the 90 deg slew in 42 s (the rule Ts = 4/(zeta wn) is 3.4 %
+    # optimistic at zeta = 0.69 and the 25 rad/s bias slows the slowest closed-loop mode).
+    # With the Sinclair wheel model at its reference defaults (7 s torque loop, drop-outs below
+    # 10 rad/s: after this slew the x wheel holds the bias momentum near 0 rad/s) the 40 s
+    # design settles in 56 s and fails; a 30 s design settles in 31 s. The design spec
+    # therefore carries margin against the requirement.
+    settling_time_s: 30.0
     overshoot_pct: 5.0
     axis_spread: 0.05     # axes designed for Ts, 0.95 Ts, 0.90 Ts to avoid repeated poles
 

@@ -76,7 +76,7 @@ CASES = {
     "tiny step": (SLEW, "step_s: 0.1 ", "step_s: 1e-300 ", "simulation.step_s", "substeps per 1 s control frame; at most", None),
     "step longer than the frame": (SLEW, "step_s: 0.1 ", "step_s: 1e10 ", "simulation.step_s", "whole number (>= 1) of RK4 substeps", None),
     "step not dividing the frame": (SLEW, "step_s: 0.1 ", "step_s: 0.3 ", "simulation.step_s", "must divide", None),
-    "settling faster than deadbeat": (SLEW, "settling_time_s: 40.0", "settling_time_s: 1e-300", "flight_software.controller.settling_time_s", "two control periods", None),
+    "settling faster than deadbeat": (SLEW, "settling_time_s: 30.0", "settling_time_s: 1e-300", "flight_software.controller.settling_time_s", "two control periods", None),
     "one wheel": (SLEW, "    - {<<: *wheel, axis_b: [0, 1, 0]}\n    - {<<: *wheel, axis_b: [0, 0, 1]}\n", "", "spacecraft.wheels", "span only 1", "wheels:"),
     "parallel wheel axes": (SLEW, "axis_b: [0, 1, 0]}", "axis_b: [-1, 0, 0]}", "spacecraft.wheels", "span only 2", "wheels:"),
     "rotors heavier than the body": (SLEW, "rotor_inertia_kg_m2: 5.16e-5", "rotor_inertia_kg_m2: 0.5", "spacecraft.wheels", "positive definite", "wheels:"),

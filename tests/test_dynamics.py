@@ -116,12 +116,7 @@ def make_inputs(
         timing=Timing(frame_s=float(frame_s), n_frames=int(n_frames), n_sub=int(n_sub)),
         x0=one(np.concatenate([omega0, _unit(q0), speeds0])),
         plant=RigidBodyWheels(*(one(a) for a in plant)),
-        drive=WheelDrive(
-            max_torque=one(np.broadcast_to(max_torque, (n_w,))),
-            max_speed=one(np.broadcast_to(max_speed, (n_w,))),
-            viscous_damping=one(plant.viscous_damping),
-            friction_compensation=one(np.broadcast_to(compensation, (n_w,))),
-        ),
+        drive=ideal_drive(n_w, max_torque, max_speed, plant.viscous_damping, compensation),
         targets=TargetSchedule(_arr([np.inf]), one(_unit(q0)[None])),
         controller=ControllerParams(
             kind=CONTROLLER_OPEN_LOOP, kd=one(np.zeros(3)), kp=one(np.zeros(3)), wheel_from_body=one(np.zeros((n_w, 3))),
@@ -132,10 +127,23 @@ def make_inputs(
     )
 
 
+def ideal_drive(n_w, max_torque, max_speed, damping, compensation):
+    """A batch-of-one WheelDrive that delivers the command at once (no torque-loop lag, no
+    Coulomb friction, no low-speed drop-out, exact tachometer)."""
+    w = lambda v: _arr(np.broadcast_to(v, (1, n_w)))  # noqa: E731
+    return WheelDrive(
+        max_torque=w(max_torque), max_speed=w(max_speed), viscous_damping=w(damping), friction_compensation=w(compensation),
+        coulomb_friction=w(0.0), lag_on=w(0.0), lag_phi=_arr(np.broadcast_to(np.eye(2), (1, n_w, 2, 2))),
+        lag_gamma=_arr(np.zeros((1, n_w, 2))), lag_mean_state=_arr(np.zeros((1, n_w, 2))), lag_mean_input=w(1.0),
+        stiction_speed=w(0.0), stiction_period=w(1.0), speed_noise=w(0.0), speed_lsb=w(0.0),
+    )
+
+
 def member(inputs, b):
     """Member b of a batch as a batch of one (every per-member array sliced; shared ones kept)."""
     own = lambda a: _arr(a[b : b + 1])  # noqa: E731
     return inputs._replace(
+        member_keys=inputs.member_keys[b : b + 1].copy(),
         x0=own(inputs.x0),
         plant=RigidBodyWheels(*(own(a) for a in inputs.plant)),
         drive=WheelDrive(*(own(a) for a in inputs.drive)),

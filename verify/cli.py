@@ -43,10 +43,10 @@ class Plan:
     built: BuiltScenario
 
 
-def prepare(path: Path) -> Plan:
+def prepare(path: Path, seed: int | None = None) -> Plan:
     """Validate a scenario and the requirement files it names, select the requirements and
-    build the scenario (files it names, controller design, environment): everything short of
-    flying. Raises ConfigError naming file, line and field."""
+    build the scenario (files it names, controller design, environment) with ``seed`` (None:
+    the scenario's): everything short of flying. Raises ConfigError naming file, line and field."""
     data, marks = load_yaml(path)
     scenario = validate(Scenario, data, marks, path)
     selected = []
@@ -69,7 +69,7 @@ def prepare(path: Path) -> Plan:
                 ))
             selected.append(by_id[rid])
     try:
-        built = build(scenario, path.parent)
+        built = build(scenario, path.parent, seed=seed)
     except FieldError as err:
         raise locate(path, marks, err) from None
     return Plan(path=path, scenario=scenario, requirements=selected, built=built)
@@ -84,7 +84,7 @@ def _run_dir_names(plans: list[Plan]) -> list[str]:
     return names
 
 
-def execute(plans: list[Plan], out: Path | None, seed: int | None, log) -> list[dict]:
+def execute(plans: list[Plan], out: Path | None, log) -> list[dict]:
     """Fly every scenario, evaluate its requirements, write artefacts; returns the runs."""
     runs = []
     if not kernel_is_cached("simulation._fly_batch"):
@@ -93,7 +93,7 @@ def execute(plans: list[Plan], out: Path | None, seed: int | None, log) -> list[
         sim = plan.scenario.simulation
         log(f"flying {plan.path} ({sim.duration_s:g} s simulated, step {sim.step_s:g} s) ...")
         started = time.perf_counter()
-        built, signals = run_scenario(plan.scenario, plan.path, seed=seed, built=plan.built)
+        built, signals = run_scenario(plan.scenario, plan.path, built=plan.built)
         log(f"  done in {time.perf_counter() - started:.2f} s wall")
         verdicts = [evaluate(req, signals) for req in plan.requirements]
         run = {
@@ -159,7 +159,7 @@ def _verify(args, log) -> int:
     plans, problems = [], []
     for path in args.scenarios:
         try:
-            plans.append(prepare(path))
+            plans.append(prepare(path, args.seed))
         except ConfigError as err:
             problems += [problem.one_line() for problem in err.problems]
     if not problems and args.out is not None:
@@ -178,7 +178,7 @@ def _verify(args, log) -> int:
                 f"applies to spacecraft {plan.scenario.spacecraft.name!r}): nothing to verify"
             )
 
-    runs = execute(plans, args.out, args.seed, log)
+    runs = execute(plans, args.out, log)
     print(matrix_text(runs))
     if args.out is not None:
         write_bytes(args.out / "results.json", dumps(results_document(adcs.__version__, runs)).encode())

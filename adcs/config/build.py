@@ -34,6 +34,7 @@ from adcs.fsw.control import controller_from_config
 from adcs.fsw.design import PDDesign
 from adcs.fsw.estimator import estimator_from_config
 from adcs.fsw.guidance import targets_from_config
+from adcs.noise import member_keys
 from adcs.simulation import FlightInputs, Timing
 
 
@@ -46,6 +47,7 @@ class BuiltScenario:
     body_axes_b: dict[str, np.ndarray]
     wheel_bias_momentum_b: np.ndarray
     environment: EnvironmentTimeline | None
+    seed: int  # the run seed the members' noise keys derive from (adcs.noise)
 
     @property
     def n_members(self) -> int:
@@ -93,11 +95,15 @@ def _environment(config: EnvironmentConfig, t_s: np.ndarray) -> EnvironmentTimel
         raise FieldError(source, str(exc)) from None
 
 
-def build(scenario: Scenario, scenario_dir: Path, *, batch_size: int = 1) -> BuiltScenario:
-    """Turn a validated scenario into kernel inputs for ``batch_size`` identical members.
-
-    Monte Carlo callers replace per-member rows (e.g. ``inputs.x0[:, 3:7]``) afterwards.
+def build(
+    scenario: Scenario, scenario_dir: Path, *, batch_size: int = 1, seed: int | None = None, first_member: int = 0
+) -> BuiltScenario:
+    """Turn a validated scenario into kernel inputs for ``batch_size`` members, numbered from
+    ``first_member``: identical parameters, each with its own noise key derived from the run
+    seed (``seed``, else the scenario's) and its member number, so member m draws the same
+    noise in any batch. Monte Carlo callers replace per-member rows (e.g. ``inputs.x0[:, 3:7]``).
     """
+    seed = scenario.simulation.seed if seed is None else seed
     craft, fsw, n = scenario.spacecraft, scenario.flight_software, batch_size
     one = make_rigid_body_wheels(
         craft.inertia_kg_m2, [w.axis_b for w in craft.wheels], [w.rotor_inertia_kg_m2 for w in craft.wheels],
@@ -126,9 +132,10 @@ def build(scenario: Scenario, scenario_dir: Path, *, batch_size: int = 1) -> Bui
 
     inputs = FlightInputs(
         timing=timing,
+        member_keys=member_keys(seed, range(first_member, first_member + n)),
         x0=batched(x0, n),
         plant=plant_from_config(craft, n),
-        drive=drive_from_config(craft.wheels, n),
+        drive=drive_from_config(craft.wheels, n, timing.frame_s / timing.n_sub),
         estimator=estimator_from_config(fsw),
         targets=targets_from_config(scenario.targets, x0[3:7], n),
         controller=controller,
@@ -139,4 +146,5 @@ def build(scenario: Scenario, scenario_dir: Path, *, batch_size: int = 1) -> Bui
     axes = {name: np.array(a) / np.linalg.norm(a) for name, a in scenario.body_axes.items()}
     return BuiltScenario(
         inputs=inputs, design=design, body_axes_b=axes, wheel_bias_momentum_b=bias_momentum_b, environment=timeline,
+        seed=seed,
     )

@@ -81,6 +81,35 @@ class WheelSpec(Strict):
     friction_compensation: bool = Field(
         True, description="the wheel's torque loop supplies B Omega so the command is the net torque"
     )
+    torque_loop_settling_s: float | None = Field(
+        7.0, gt=0,
+        description="2 % settling time of the wheel's torque loop (a second-order lag of the commanded "
+                    "torque): 7 s for the re-tuned Sinclair wheel, about 40 s for its first tuning "
+                    "(reference section 5); null: the command is delivered at once",
+    )
+    torque_loop_damping_ratio: float = Field(
+        0.7, gt=0, lt=2,
+        description="ASSUMPTION: 0.7; the reference gives the settling time of the loop, not its damping",
+    )
+    coulomb_friction_mn_m: float = Field(
+        0.0, ge=0,
+        description="ASSUMPTION: 0; the reference measures viscous B only (coast-down); the torque loop "
+                    "compensates it like B Omega when friction_compensation is on",
+    )
+    stiction_speed_rad_s: float = Field(
+        10.0, ge=0,
+        description="below this speed the delivered torque and the speed reading are zeroed on and off "
+                    "by a square wave (reference section 5: on-off telemetry at low speed)",
+    )
+    stiction_period_s: float = Field(
+        2.0, gt=0, description="ASSUMPTION: 2 s period (half on, half off) of that square wave; not in the reference"
+    )
+    speed_noise_rad_s: float = Field(
+        0.0, ge=0, description="ASSUMPTION: 0; white noise of the measured wheel speed (reference gives none)"
+    )
+    speed_lsb_rad_s: float = Field(
+        0.0, ge=0, description="ASSUMPTION: 0 (no quantisation); step of the measured wheel speed"
+    )
 
     _axis = field_validator("axis_b")(lambda v: _unit_vector_check(v, "axis_b"))
 
