@@ -29,15 +29,16 @@ def file_sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def stage_channels(record: FlightRecord, *, environment: bool) -> dict[str, Channel]:
-    """Every stage's recorded arrays as named channels, with the metadata of their specs
-    (adcs.channels). The environment stage's channels only for runs with an environment; its
-    disturbance rows become one channel per torque."""
+def stage_channels(record: FlightRecord) -> dict[str, Channel]:
+    """Every active stage's recorded arrays as named channels, with the metadata of their specs
+    (adcs.channels); inactive stages (no orbit, sensors not fitted) recorded no samples. The
+    environment's disturbance rows become one channel per torque."""
     channels = {}
     for stage, (_, specs) in STAGE_CHANNELS.items():
-        if stage == "environment" and not environment:
+        arrays = getattr(record, stage)
+        if arrays[0].shape[1] == 0:
             continue
-        for spec, values in zip(specs, getattr(record, stage)):
+        for spec, values in zip(specs, arrays):
             if spec.name == "disturbance_torque_b":
                 for row, name in enumerate(DISTURBANCE_NAMES):
                     channels[f"torque_{name}_b"] = Channel(values[:, :, row], spec.unit, spec.frame, f"{name.replace('_', ' ')} torque")
@@ -55,7 +56,7 @@ def record_to_signals(built: BuiltScenario, record: FlightRecord, provenance: di
     )
     h_i = np.einsum("ntji,ntj->nti", quat_to_matrix(truth.q_bi), h_b)
     env = built.environment
-    ch = stage_channels(record, environment=env is not None)
+    ch = stage_channels(record)
     q_bt = record.control.q_bt
     ch |= {
         "attitude_error": Channel(principal_angle(q_bt), "rad", "-", "principal angle of q_bt"),

@@ -39,6 +39,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
+from adcs.actuators.magnetorquer import (
+    MAGNETORQUER_CHANNELS, MagnetorquerParams, MagnetorquerRecord, magnetorquer_torque, saturate_dipole_into,
+)
 from adcs.actuators.reaction_wheel import (
     WHEEL_CHANNELS, WheelDrive, WheelRecord, member_drive, wheel_motor_torque_into, wheel_speed_reading_into,
 )
@@ -47,6 +50,7 @@ from adcs.channels import allocate, floats_per_sample
 from adcs.dynamics import (
     LOADS_CHANNELS, TRUTH_CHANNELS, LoadsRecord, RigidBodyWheels, TruthRecord, member_plant, rk4_step_into,
 )
+from adcs.environment.albedo import AlbedoCells
 from adcs.environment.disturbances import DisturbanceParams
 from adcs.environment.stage import (
     ENVIRONMENT_CHANNELS, EnvironmentArrays, EnvironmentRecord, ExternalTorque, environment_torques_into,
@@ -55,6 +59,15 @@ from adcs.environment.stage import (
 from adcs.fsw.control import CONTROL_CHANNELS, ControllerParams, ControlRecord, control_into
 from adcs.fsw.estimator import ESTIMATE_CHANNELS, EstimateRecord, EstimatorParams, estimate_into
 from adcs.fsw.guidance import TARGET_CHANNELS, TargetRecord, TargetSchedule, target_into
+from adcs.fsw.momentum import MomentumLawParams, momentum_law_into
+from adcs.sensors.gyro import GYRO_CHANNELS, GyroParams, GyroRecord, gyro_measure_into
+from adcs.sensors.magnetometer import (
+    MAGNETOMETER_CHANNELS, MagnetometerParams, MagnetometerRecord, magnetometer_measure_into,
+)
+from adcs.sensors.star_tracker import (
+    STAR_TRACKER_CHANNELS, StarTrackerParams, StarTrackerRecord, star_tracker_measure_into,
+)
+from adcs.sensors.sun_sensors import SUN_SENSOR_CHANNELS, SunSensorParams, SunSensorRecord, sun_sensors_measure_into
 
 
 class Timing(NamedTuple):
@@ -77,6 +90,25 @@ class FlightInputs(NamedTuple):
     external: ExternalTorque
     environment: EnvironmentArrays  # (T, ...) shared by the batch
     disturbances: DisturbanceParams  # shared; each member's own inertia is used for gravity gradient
+    gyro: GyroParams
+    magnetometer: MagnetometerParams
+    star_tracker: StarTrackerParams
+    sun_sensors: SunSensorParams
+    albedo: AlbedoCells  # (T, M, ...) shared by the batch
+    magnetorquers: MagnetorquerParams
+    momentum_law: MomentumLawParams
+
+    def active_stages(self) -> set[str]:
+        """Stages that record (:func:`recorded_stages`)."""
+        on = {
+            "environment": self.environment.on,
+            "gyro": self.gyro.enabled.any(),
+            "magnetometer": self.magnetometer.enabled.any(),
+            "star_tracker": self.star_tracker.enabled.any(),
+            "sun_sensors": self.sun_sensors.enabled,
+            "magnetorquers": self.magnetorquers.enabled,
+        }
+        return recorded_stages({stage for stage, fitted in on.items() if fitted})
 
     @property
     def n_members(self) -> int:
@@ -97,6 +129,11 @@ class FlightRecord(NamedTuple):
     wheels: WheelRecord
     loads: LoadsRecord
     environment: EnvironmentRecord
+    gyro: GyroRecord
+    magnetometer: MagnetometerRecord
+    star_tracker: StarTrackerRecord
+    sun_sensors: SunSensorRecord
+    magnetorquers: MagnetorquerRecord
 
 
 #: channel specifications of each FlightRecord field, in the same order
@@ -108,25 +145,42 @@ STAGE_CHANNELS = {
     "wheels": (WheelRecord, WHEEL_CHANNELS),
     "loads": (LoadsRecord, LOADS_CHANNELS),
     "environment": (EnvironmentRecord, ENVIRONMENT_CHANNELS),
+    "gyro": (GyroRecord, GYRO_CHANNELS),
+    "magnetometer": (MagnetometerRecord, MAGNETOMETER_CHANNELS),
+    "star_tracker": (StarTrackerRecord, STAR_TRACKER_CHANNELS),
+    "sun_sensors": (SunSensorRecord, SUN_SENSOR_CHANNELS),
+    "magnetorquers": (MagnetorquerRecord, MAGNETORQUER_CHANNELS),
 }
 
 
-def allocate_record(n_members: int, n_frames: int, n_wheels: int) -> FlightRecord:
-    """Zeroed record arrays for a batch."""
+#: stages that record only when their model is there (an orbit, a sensor or actuator fitted)
+OPTIONAL_STAGES = ("environment", "gyro", "magnetometer", "star_tracker", "sun_sensors", "magnetorquers")
+
+
+def recorded_stages(optional_present: set[str]) -> set[str]:
+    """Every stage but the optional ones not present; the others are allocated with no samples."""
+    return {stage for stage in STAGE_CHANNELS if stage not in OPTIONAL_STAGES or stage in optional_present}
+
+
+def allocate_record(n_members: int, n_frames: int, n_wheels: int, active: set[str]) -> FlightRecord:
+    """Zeroed record arrays for a batch; stages not in ``active`` get arrays with no samples."""
     return FlightRecord(**{
-        stage: allocate(record_type, specs, n_members, n_frames + 1, n_wheels)
+        stage: allocate(record_type, specs, n_members, n_frames + 1 if stage in active else 0, n_wheels)
         for stage, (record_type, specs) in STAGE_CHANNELS.items()
     })
 
 
-def record_floats_per_sample(n_wheels: int) -> int:
-    """Float64 values one member records per frame sample (adcs.config.budget sizes runs from it)."""
-    return sum(floats_per_sample(specs, n_wheels) for _, specs in STAGE_CHANNELS.values())
+def record_floats_per_sample(n_wheels: int, stages: set[str]) -> int:
+    """Float64 values one member records per frame sample in ``stages`` (adcs.config.budget
+    sizes runs from it)."""
+    return sum(floats_per_sample(specs, n_wheels) for stage, (_, specs) in STAGE_CHANNELS.items() if stage in stages)
 
 
 @njit(cache=True)
 def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets, controller, external, env, shared_disturbances,
-                truth, estimate, target, control, wheels, loads, environment):
+                gyro, magnetometer, star_tracker, sun_sensors, albedo, mtq, momentum_law,
+                truth, estimate, target, control, wheels, loads, environment,
+                gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec, mtq_rec):
     n_wheels = x0.shape[1] - 7
     key = member_keys[b]
     plant = member_plant(plant_n, b)
@@ -154,6 +208,15 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
     lag_state = np.zeros((n_wheels, 2))  # wheel torque loops, [tau_l, dtau_l/dt], start at rest
     tau_sum = np.zeros(n_wheels)
     tau_ext = np.zeros(3)
+    omega_prev = x[0:3].copy()  # body rate at the start of the last substep (gyro filter delay)
+    omega_dot = np.zeros(3)
+    m_cmd = np.zeros(3)
+    dipole = np.zeros(3)
+    b_body = np.zeros(3)
+    law_memory = np.array([-np.inf, 0.0, 0.0, 0.0])
+    gyro_on = gyro.enabled[b] != 0.0
+    mag_on = magnetometer.enabled[b] != 0.0
+    st_on = star_tracker.enabled[b] != 0.0
     i_target = -1
     i_command = -1
     i_ext = -1
@@ -165,7 +228,19 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
         truth.q_bi[b, k] = x[3:7]
         truth.wheel_speed[b, k] = x[7:]
         wheel_speed_reading_into(drive, key, k, x[7:], t_k, wheels.wheel_speed_meas[b, k])
-        # 2. flight software: estimate -> target -> control
+        # 2. sensors
+        if gyro_on:
+            for r in range(3):
+                omega_dot[r] = 0.0 if k == 0 else (x[r] - omega_prev[r]) / dt
+            gyro_measure_into(gyro, b, k, t_k, key, x[0:3], omega_dot, gyro_rec)
+        if mag_on:
+            magnetometer_measure_into(magnetometer, b, k, t_k, key, x[3:7], env.b_i_t[k], magnetometer_rec)
+        if st_on:
+            star_tracker_measure_into(star_tracker, b, k, key, x[3:7], env.r_i_m[k], env.sun_i[k], star_tracker_rec)
+        if sun_sensors.enabled:
+            sun_sensors_measure_into(sun_sensors, b, k, key, x[3:7], env.sun_i[k], env.sun_distance_m[k],
+                                     env.sunlit_fraction[k], albedo.u_i[k], albedo.e_w_m2[k], sun_sensors_rec)
+        # 3. flight software: estimate -> target -> control
         estimate_into(estimator, x, q_bi_est, omega_b_est)
         i_target = target_into(targets, b, t_k, i_target, q_hold, q_ti)
         i_command = control_into(controller, b, t_k, i_command, q_bi_est, omega_b_est, q_ti, plant.wheel_axes_b,
@@ -176,7 +251,13 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
         control.q_bt[b, k] = q_bt
         control.torque_demand_b[b, k] = u_b
         control.wheel_torque_cmd[b, k] = tau_cmd
-        # 3. actuators and plant over the frame (the last sample closes the run: nothing is
+        if mtq.enabled:
+            if mag_on:
+                momentum_law_into(momentum_law, b, t_k, magnetometer_rec.b_b_meas[b, k],
+                                  magnetometer_rec.mag_valid[b, k] != 0.0, wheels.wheel_speed_meas[b, k], law_memory, m_cmd)
+            saturate_dipole_into(mtq, b, m_cmd, dipole)
+            mtq_rec.dipole_b[b, k] = dipole
+        # 4. actuators and plant over the frame (the last sample closes the run: nothing is
         #    integrated past it, so its torques are evaluated once, at the sample itself)
         n_steps = 1 if k == timing.n_frames else timing.n_sub
         tau_sum[:] = 0.0
@@ -186,6 +267,14 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
                 environment_torques_into(env, k, s / timing.n_sub, x[3:7], disturbances, scratch, c_bi, torques)
                 for r in range(3):
                     tau_ext[r] += torques[0, r] + torques[1, r] + torques[2, r] + torques[3, r]
+                if mtq.enabled:
+                    rotate_into(c_bi, scratch[2], b_body)
+                    t0, t1, t2 = magnetorquer_torque(dipole, b_body)
+                    tau_ext[0] += t0
+                    tau_ext[1] += t1
+                    tau_ext[2] += t2
+                    if s == 0:
+                        mtq_rec.torque_mtq_b[b, k, 0], mtq_rec.torque_mtq_b[b, k, 1], mtq_rec.torque_mtq_b[b, k, 2] = t0, t1, t2
                 if s == 0:
                     environment.disturbance_torque_b[b, k] = torques
                     rotate_into(c_bi, scratch[2], environment.b_b[b, k])
@@ -194,6 +283,7 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
             wheel_motor_torque_into(tau_cmd, x[7:], drive, lag_state, t_k + s * dt, tau_motor, tau_applied)
             tau_sum += tau_motor
             if k < timing.n_frames:
+                omega_prev[:] = x[0:3]
                 rk4_step_into(x, dt, tau_applied, tau_ext, plant, work, x_next)
                 x[:] = x_next
         loads.wheel_torque_motor[b, k] = tau_sum / n_steps
@@ -201,14 +291,18 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
 
 @njit(cache=True, parallel=True)
 def _fly_batch(timing, member_keys, x0, plant, drive, estimator, targets, controller, external, env, disturbances,
-               truth, estimate, target, control, wheels, loads, environment):
+               gyro, magnetometer, star_tracker, sun_sensors, albedo, mtq, momentum_law,
+               truth, estimate, target, control, wheels, loads, environment,
+               gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec, mtq_rec):
     for b in prange(x0.shape[0]):
         _fly_member(b, timing, member_keys, x0, plant, drive, estimator, targets, controller, external, env, disturbances,
-                    truth, estimate, target, control, wheels, loads, environment)
+                    gyro, magnetometer, star_tracker, sun_sensors, albedo, mtq, momentum_law,
+                    truth, estimate, target, control, wheels, loads, environment,
+                    gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec, mtq_rec)
 
 
 def fly(inputs: FlightInputs) -> FlightRecord:
     """Fly every member of the batch; returns the stages' records."""
-    record = allocate_record(inputs.n_members, inputs.timing.n_frames, inputs.n_wheels)
+    record = allocate_record(inputs.n_members, inputs.timing.n_frames, inputs.n_wheels, inputs.active_stages())
     _fly_batch(*inputs, *record)
     return record

@@ -71,7 +71,7 @@ CASES = {
     "nan drag coefficient": (ORBIT, "aero: {enabled: true}", "aero: {enabled: true, drag_coefficient: .nan}", "environment.disturbances.aero.drag_coefficient", "finite", None),
     "inf control period": (SLEW, "control_period_s: 1.0", "control_period_s: .inf", "flight_software.control_period_s", "finite", None),
     "huge overflowing axis": (SLEW, "axis: [0, 0.6, 0.8]", "axis: [0, 1e200, 0.8]", "targets[0].attitude", "moderate length", None),
-    "duration beyond the memory budget": (SLEW, "duration_s: 150", "duration_s: 1e12", "simulation.duration_s", "TiB of memory, over the", None),
+    "duration beyond the memory budget": (SLEW, "duration_s: 150", "duration_s: 1e12", "simulation.duration_s", "TiB of memory, over the 8 GiB budget", None),
     "duration shorter than a frame": (SLEW, "duration_s: 150", "duration_s: 1e-300", "simulation.duration_s", "shorter than one control period", None),
     "tiny step": (SLEW, "step_s: 0.1 ", "step_s: 1e-300 ", "simulation.step_s", "substeps per 1 s control frame; at most", None),
     "step longer than the frame": (SLEW, "step_s: 0.1 ", "step_s: 1e10 ", "simulation.step_s", "whole number (>= 1) of RK4 substeps", None),

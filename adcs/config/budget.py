@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import os
 
-from adcs.simulation import record_floats_per_sample
+from adcs.simulation import record_floats_per_sample, recorded_stages
 
 BASE_BYTES = 320e6
 BYTES_PER_RECORDED_FLOAT = 12.0
@@ -40,9 +40,16 @@ def memory_budget_bytes() -> float:
     return gib * 2**30
 
 
-def estimate_run_bytes(n_members: int, n_samples: float, n_wheels: int, environment: bool) -> float:
-    """Estimated peak memory of a run (module docstring); ``n_samples`` may be astronomically large."""
-    per_sample = BYTES_PER_RECORDED_FLOAT * record_floats_per_sample(n_wheels) * n_members
+def estimate_run_bytes(
+    n_members: int, n_samples: float, n_wheels: int, optional_stages: set[str], shared_bytes_per_sample: float = 0.0
+) -> float:
+    """Estimated peak memory of a run (module docstring); ``n_samples`` may be astronomically
+    large. ``optional_stages``: the optional stages present (adcs.simulation.OPTIONAL_STAGES,
+    "environment" among them). ``shared_bytes_per_sample``: other precomputed arrays shared by
+    the batch (e.g. the albedo cells the sun sensors see, adcs.environment.albedo: 32 B per kept cell)."""
+    environment = "environment" in optional_stages
+    floats = record_floats_per_sample(n_wheels, recorded_stages(optional_stages))
+    per_sample = BYTES_PER_RECORDED_FLOAT * floats * n_members + shared_bytes_per_sample
     base = BASE_BYTES
     if environment:
         base += ENVIRONMENT_BASE_BYTES

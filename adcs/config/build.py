@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from adcs.actuators.magnetorquer import magnetorquers_from_config
 from adcs.actuators.reaction_wheel import drive_from_config
 from adcs.batching import batched
 from adcs.config.environment_schema import EnvironmentConfig, disturbance_params_from_config
@@ -34,6 +35,11 @@ from adcs.fsw.control import controller_from_config
 from adcs.fsw.design import PDDesign
 from adcs.fsw.estimator import estimator_from_config
 from adcs.fsw.guidance import targets_from_config
+from adcs.fsw.momentum import momentum_law_from_config
+from adcs.sensors.gyro import gyro_from_config
+from adcs.sensors.magnetometer import magnetometer_from_config
+from adcs.sensors.star_tracker import star_tracker_from_config
+from adcs.sensors.sun_sensors import albedo_from_config, sun_sensors_from_config
 from adcs.noise import member_keys
 from adcs.simulation import FlightInputs, Timing
 
@@ -129,6 +135,8 @@ def build(
         disturbances = disturbance_params_from_config(scenario.environment.disturbances, one.inertia_b)
     else:
         timeline, disturbances = None, no_disturbances(one.inertia_b)
+    env = environment_arrays(timeline, t_s.size)
+    sensors = craft.sensors
 
     inputs = FlightInputs(
         timing=timing,
@@ -140,8 +148,15 @@ def build(
         targets=targets_from_config(scenario.targets, x0[3:7], n),
         controller=controller,
         external=external_torque_from_config(scenario.external_torque, n),
-        environment=environment_arrays(timeline, t_s.size),
+        environment=env,
         disturbances=disturbances,
+        gyro=gyro_from_config(sensors.gyro, n),
+        magnetometer=magnetometer_from_config(sensors.magnetometer, n),
+        star_tracker=star_tracker_from_config(sensors.star_tracker, n),
+        sun_sensors=sun_sensors_from_config(sensors.sun_sensors, n),
+        albedo=albedo_from_config(sensors.sun_sensors, env.r_i_m, env.sun_i, env.sun_distance_m),
+        magnetorquers=magnetorquers_from_config(craft.magnetorquers, n),
+        momentum_law=momentum_law_from_config(fsw.magnetorquer_law, one, bias_momentum_b, n),
     )
     axes = {name: np.array(a) / np.linalg.norm(a) for name, a in scenario.body_axes.items()}
     return BuiltScenario(

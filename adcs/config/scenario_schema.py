@@ -20,6 +20,10 @@ from adcs.config.budget import MAX_SUBSTEPS_PER_FRAME, estimate_run_bytes, human
 from adcs.config.environment_schema import EnvironmentConfig
 from adcs.config.loader import ConfigModel as Strict, FieldError
 from adcs.config.units import DEG
+from adcs.sensors.gyro import GyroConfig
+from adcs.sensors.magnetometer import MagnetometerConfig
+from adcs.sensors.star_tracker import StarTrackerConfig
+from adcs.sensors.sun_sensors import SunSensorsConfig
 
 Vec3 = tuple[float, float, float]
 
@@ -114,6 +118,25 @@ class WheelSpec(Strict):
     _axis = field_validator("axis_b")(lambda v: _unit_vector_check(v, "axis_b"))
 
 
+class SensorsSpec(Strict):
+    """The sensors fitted (reference section 4); an absent entry is a sensor not fitted."""
+
+    gyro: GyroConfig | None = None
+    magnetometer: MagnetometerConfig | None = None
+    star_tracker: StarTrackerConfig | None = None
+    sun_sensors: SunSensorsConfig | None = None
+
+    def needing_environment(self) -> list[str]:
+        """Fitted sensors that read the orbit, the field or the sun."""
+        return [name for name in ("magnetometer", "star_tracker", "sun_sensors") if getattr(self, name) is not None]
+
+
+class MagnetorquerSpec(Strict):
+    """Three orthogonal coils along the body axes (adcs.actuators.magnetorquer)."""
+
+    max_dipole_a_m2: float = Field(gt=0, description="per-axis dipole limit; the source gives none: state it as an ASSUMPTION")
+
+
 class SpacecraftSpec(Strict):
     """Rigid spacecraft. ``inertia_kg_m2`` is about the centre of mass in body axes and
     INCLUDES the wheel rotors (adcs.dynamics)."""
@@ -122,6 +145,8 @@ class SpacecraftSpec(Strict):
     mass_kg: float = Field(gt=0)
     inertia_kg_m2: tuple[Vec3, Vec3, Vec3]
     wheels: list[WheelSpec] = Field(min_length=1)
+    sensors: SensorsSpec = SensorsSpec()
+    magnetorquers: MagnetorquerSpec | None = None
 
     @field_validator("inertia_kg_m2")
     @classmethod
@@ -184,10 +209,28 @@ class OpenLoopSpec(Strict):
 ControllerSpec = Annotated[Union[PDControllerSpec, OpenLoopSpec], Field(discriminator="type")]
 
 
+class DumpingLawSpec(Strict):
+    """Cross-product momentum dumping (adcs.fsw.momentum): holds the wheel momentum at its bias."""
+
+    type: Literal["dumping"]
+    gain_per_s: float = Field(gt=0, description="k in m = k (dh x b) / |b|^2: the rate the momentum error decays at")
+
+
+class BdotLawSpec(Strict):
+    """B-dot detumbling (adcs.fsw.momentum): m = -k db/dt from successive magnetometer readings."""
+
+    type: Literal["bdot"]
+    gain_a_m2_s_per_t: float = Field(gt=0, description="k_bdot in m = -k_bdot db_b/dt")
+
+
+MomentumLawSpec = Annotated[Union[DumpingLawSpec, BdotLawSpec], Field(discriminator="type")]
+
+
 class FlightSoftwareSpec(Strict):
     control_period_s: float = Field(1.0, gt=0)
     estimator: Literal["truth"] = "truth"
     controller: ControllerSpec
+    magnetorquer_law: MomentumLawSpec | None = Field(None, description="what the magnetorquers do; absent: nothing")
 
 
 class TargetSpec(Strict):
@@ -256,6 +299,16 @@ class Scenario(Strict):
             raise ValueError(f"rows must be in strictly ascending time_s order, got {times}")
         return rows
 
+    def optional_stages(self) -> set[str]:
+        """The optional stages of the frame loop this scenario has (adcs.simulation.OPTIONAL_STAGES)."""
+        sensors = self.spacecraft.sensors
+        present = {name for name in ("gyro", "magnetometer", "star_tracker", "sun_sensors") if getattr(sensors, name) is not None}
+        if self.environment is not None:
+            present.add("environment")
+        if self.spacecraft.magnetorquers is not None:
+            present.add("magnetorquers")
+        return present
+
     @model_validator(mode="after")
     def _sizes(self):
         """Substeps per frame and the run's memory (adcs.config.budget), before anything is allocated."""
@@ -280,7 +333,10 @@ class Scenario(Strict):
             )
         n_samples = duration / period + 1.0  # a float: an absurd duration must not overflow an int
         n_wheels = len(self.spacecraft.wheels)
-        need, budget = estimate_run_bytes(1, n_samples, n_wheels, self.environment is not None), memory_budget_bytes()
+        sun = self.spacecraft.sensors.sun_sensors
+        albedo_bytes = 32.0 * sun.albedo.max_cells if sun is not None and sun.albedo.enabled else 0.0
+        need = estimate_run_bytes(1, n_samples, n_wheels, self.optional_stages(), albedo_bytes)
+        budget = memory_budget_bytes()
         if need > budget:
             raise FieldError(
                 ("simulation", "duration_s"),
@@ -324,6 +380,22 @@ class Scenario(Strict):
                         ("flight_software", "controller", "wheel_torque_commands", i, "wheel_torque_mn_m"),
                         f"has {len(row.wheel_torque_mn_m)} torques for {n_wheels} wheels",
                     )
+        return self
+
+    @model_validator(mode="after")
+    def _equipment(self):
+        """What the sensors and laws need is there: an orbit for the sensors that read it,
+        magnetorquers and a magnetometer for a magnetorquer law."""
+        needing = self.spacecraft.sensors.needing_environment()
+        if needing and self.environment is None:
+            raise FieldError(
+                ("spacecraft", "sensors", needing[0]), f"{needing[0]} reads the orbit, field or sun: the scenario needs an 'environment'"
+            )
+        if self.flight_software.magnetorquer_law is not None:
+            if self.spacecraft.magnetorquers is None:
+                raise FieldError(("flight_software", "magnetorquer_law"), "needs spacecraft.magnetorquers")
+            if self.spacecraft.sensors.magnetometer is None:
+                raise FieldError(("flight_software", "magnetorquer_law"), "needs a magnetometer (spacecraft.sensors.magnetometer) to know the field")
         return self
 
     @model_validator(mode="after")

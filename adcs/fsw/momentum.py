@@ -1,0 +1,88 @@
+"""Magnetorquer laws of the flight software: wheel-momentum dumping and B-dot detumbling.
+
+Both read only what the flight software has: the magnetometer's body-frame field and the
+wheel tachometers (adcs.sensors.magnetometer, adcs.actuators.reaction_wheel).
+
+Dumping, the cross-product law (Camillo & Markley, "Orbit-averaged behavior of magnetic control
+laws for momentum unloading", J. Guid. Control 3(6), 1980; Sidi, *Spacecraft Dynamics and
+Control*, 1997, sec. 7.5): with the wheel momentum error dh_b = sum_i J_i Omega_i a_i - h_bias_b,
+
+    m_b = k (dh_b x b_b) / |b_b|^2     =>   tau_b = m_b x b_b = -k dh_b,perp(b)
+
+so the part of the error perpendicular to the field decays at the rate k (1/s); the field's
+rotation over the orbit reaches every direction. The wheels then absorb tau_b: the attitude loop
+keeps the attitude and the wheels give up the momentum.
+
+B-dot (Stickler & Alfriend, "Elementary magnetic attitude control system", J. Spacecraft 13(5),
+1976): m_b = -k_bdot db_b/dt, with db_b/dt from the difference of successive valid
+magnetometer readings over their time apart; it removes rotational energy (the torque always
+opposes the body rate across the field).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from adcs.batching import batched
+
+LAW_NONE = 0
+LAW_DUMPING = 1
+LAW_BDOT = 2
+LAWS = {"none": LAW_NONE, "dumping": LAW_DUMPING, "bdot": LAW_BDOT}
+
+
+class MomentumLawParams(NamedTuple):
+    law: int
+    dumping_gain: float  # k, 1/s
+    bdot_gain: float  # k_bdot, A m^2 s / T
+    rotor_inertia: np.ndarray  # (N, W) kg m^2 (the flight software's belief)
+    wheel_axes_b: np.ndarray  # (N, W, 3)
+    h_bias_b: np.ndarray  # (N, 3) N m s, the wheel momentum to hold
+
+
+def momentum_law_from_config(cfg, plant_one, bias_momentum_b, n_members: int) -> MomentumLawParams:
+    """From the validated ``flight_software.magnetorquer_law`` section (None: no law)."""
+    law = LAW_NONE if cfg is None else LAWS[cfg.type]
+    return MomentumLawParams(
+        law=law,
+        dumping_gain=0.0 if cfg is None else float(getattr(cfg, "gain_per_s", 0.0)),
+        bdot_gain=0.0 if cfg is None else float(getattr(cfg, "gain_a_m2_s_per_t", 0.0)),
+        rotor_inertia=batched(plant_one.rotor_inertia, n_members),
+        wheel_axes_b=batched(plant_one.wheel_axes_b, n_members),
+        h_bias_b=batched(bias_momentum_b, n_members),
+    )
+
+
+@njit(cache=True)
+def momentum_law_into(params, b, t_s, b_b, b_valid, wheel_speed_meas, memory, m_cmd_b):
+    """The commanded dipole (3,) into m_cmd_b. ``memory`` (4,) keeps [t, b_b] of the last valid
+    field reading for B-dot (t = -inf before the first); no command without a valid field."""
+    for r in range(3):
+        m_cmd_b[r] = 0.0
+    if params.law == LAW_NONE or not b_valid:
+        return
+    b2 = b_b[0] * b_b[0] + b_b[1] * b_b[1] + b_b[2] * b_b[2]
+    if params.law == LAW_DUMPING:
+        if b2 <= 0.0:
+            return
+        d0, d1, d2 = -params.h_bias_b[b, 0], -params.h_bias_b[b, 1], -params.h_bias_b[b, 2]
+        for i in range(wheel_speed_meas.shape[0]):
+            hw = params.rotor_inertia[b, i] * wheel_speed_meas[i]
+            d0 += hw * params.wheel_axes_b[b, i, 0]
+            d1 += hw * params.wheel_axes_b[b, i, 1]
+            d2 += hw * params.wheel_axes_b[b, i, 2]
+        k = params.dumping_gain / b2
+        m_cmd_b[0] = k * (d1 * b_b[2] - d2 * b_b[1])
+        m_cmd_b[1] = k * (d2 * b_b[0] - d0 * b_b[2])
+        m_cmd_b[2] = k * (d0 * b_b[1] - d1 * b_b[0])
+    else:
+        dt = t_s - memory[0]
+        if np.isfinite(memory[0]) and dt > 0.0:
+            for r in range(3):
+                m_cmd_b[r] = -params.bdot_gain * (b_b[r] - memory[1 + r]) / dt
+        memory[0] = t_s
+        for r in range(3):
+            memory[1 + r] = b_b[r]
