@@ -71,7 +71,7 @@ def prune_fingerprints(base: Path, keep: Path, *, now: float | None = None) -> l
 
 def kernel_is_cached(qualified_name: str) -> bool:
     """Whether numba has an on-disk index for ``module.function`` of this package (e.g.
-    'simulation._fly_batch'), in the subdirectory numba files this checkout's sources under."""
+    'simulation._fly_members'), in the subdirectory numba files this checkout's sources under."""
     import numba.core.config as numba_config
     from numba.core.caching import _CacheLocator
 

@@ -18,13 +18,14 @@ the package of its model:
 
 Each model contributes a parameter tuple (SI arrays with a leading batch axis N, built by its
 ``from_config``), and each stage a record tuple with its channel specifications
-(adcs.channels): :class:`FlightInputs` and :class:`FlightRecord` gather them. numba's parallel
-loop cannot take a NamedTuple nested in another, so the kernel takes them one by one.
+(adcs.channels): :class:`FlightInputs` and :class:`FlightRecord` gather them; the kernel takes
+them one by one (numba passes a NamedTuple nested in another poorly).
 
 Why numba: Python's per-call overhead (about 1 us per numpy call, tens per RK4 substep) caps a
 per-step loop of small numpy calls at a few hundred simulated seconds per wall-second. The loop
-is one ``njit`` kernel (``parallel`` over members, cached on disk so a second process pays no
-compilation), built from the same single-member model kernels the rest of the package calls.
+is one ``njit`` kernel (cached on disk so a second process pays no compilation; members spread
+over threads, see :func:`fly`), built from the same single-member model kernels the rest of the
+package calls.
 There is no second, slow implementation of any model.
 
 Everything is recorded on the frame grid (T = n_frames + 1 samples, the last one at the end of
@@ -34,10 +35,12 @@ flight software would issue there (they are not applied).
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from adcs.actuators.magnetorquer import (
     MAGNETORQUER_CHANNELS, MagnetorquerParams, MagnetorquerRecord, magnetorquer_torque, saturate_dipole_into,
@@ -176,7 +179,7 @@ def record_floats_per_sample(n_wheels: int, stages: set[str]) -> int:
     return sum(floats_per_sample(specs, n_wheels) for stage, (_, specs) in STAGE_CHANNELS.items() if stage in stages)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets, controller, external, env, shared_disturbances,
                 gyro, magnetometer, star_tracker, sun_sensors, albedo, mtq, momentum_law,
                 truth, estimate, target, control, wheels, loads, environment,
@@ -289,20 +292,39 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
         loads.wheel_torque_motor[b, k] = tau_sum / n_steps
 
 
-@njit(cache=True, parallel=True)
-def _fly_batch(timing, member_keys, x0, plant, drive, estimator, targets, controller, external, env, disturbances,
-               gyro, magnetometer, star_tracker, sun_sensors, albedo, mtq, momentum_law,
-               truth, estimate, target, control, wheels, loads, environment,
-               gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec, mtq_rec):
-    for b in prange(x0.shape[0]):
+@njit(cache=True, nogil=True, error_model="numpy")
+def _fly_members(first, stop, timing, member_keys, x0, plant, drive, estimator, targets, controller, external, env,
+                 disturbances, gyro, magnetometer, star_tracker, sun_sensors, albedo, mtq, momentum_law,
+                 truth, estimate, target, control, wheels, loads, environment,
+                 gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec, mtq_rec):
+    for b in range(first, stop):
         _fly_member(b, timing, member_keys, x0, plant, drive, estimator, targets, controller, external, env, disturbances,
                     gyro, magnetometer, star_tracker, sun_sensors, albedo, mtq, momentum_law,
                     truth, estimate, target, control, wheels, loads, environment,
                     gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec, mtq_rec)
 
 
-def fly(inputs: FlightInputs) -> FlightRecord:
-    """Fly every member of the batch; returns the stages' records."""
+def fly(inputs: FlightInputs, *, threads: int | None = None) -> FlightRecord:
+    """Fly every member of the batch; returns the stages' records.
+
+    Members are independent, so a batch is split into contiguous chunks flown by ``threads``
+    (default: one per CPU) Python threads, each running the compiled loop with the GIL
+    released (``nogil``). numba's own ``parallel=True``/``prange`` did the same but, with the
+    kernel's thirty tuple arguments, tripled the first compilation (65 s instead of 22 s).
+    A member's result does not depend on the chunking. The loop is compiled with
+    ``error_model="numpy"`` (IEEE results for x/0, as ``parallel=True`` implied): numba's
+    default Python error model checks every division and ran the loop at half the speed; a
+    diverged run ends in non-finite values, which the verifier reports as ``error``.
+    """
     record = allocate_record(inputs.n_members, inputs.timing.n_frames, inputs.n_wheels, inputs.active_stages())
-    _fly_batch(*inputs, *record)
+    args = (*inputs, *record)
+    n = inputs.n_members
+    workers = max(1, min(n, threads or os.cpu_count() or 1))
+    if workers == 1:
+        _fly_members(0, n, *args)
+        return record
+    bounds = np.linspace(0, n, workers + 1).round().astype(np.int64)
+    with ThreadPoolExecutor(workers) as pool:
+        for done in [pool.submit(_fly_members, int(lo), int(hi), *args) for lo, hi in zip(bounds[:-1], bounds[1:])]:
+            done.result()
     return record

@@ -13,12 +13,12 @@ before timing (see bench_environment.py). Then a batch of every-stage members.
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 from adcs.config.build import build
 from adcs.run import load_scenario
 from adcs.simulation import fly
+from timing import best_of  # benchmarks/timing.py (the script's own directory is on sys.path)
 
 ROOT = Path(__file__).resolve().parents[1]
 PATH = ROOT / "scenarios" / "canx45_disturbed_orbit.yaml"
@@ -33,15 +33,6 @@ def variant(scenario, sensors: dict, dumping: bool):
     fsw["magnetorquer_law"] = {"type": "dumping", "gain_per_s": 0.002} if dumping else None
     data = scenario.model_dump() | {"spacecraft": craft, "flight_software": fsw}
     return type(scenario).model_validate(data)
-
-
-def best_of(repeat, fn):
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main() -> None:

@@ -22,17 +22,9 @@ from scipy.spatial.transform import Rotation
 from adcs.config.build import build
 from adcs.run import load_scenario
 from adcs.simulation import fly
+from timing import best_of  # benchmarks/timing.py (the script's own directory is on sys.path)
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def best_of(repeat, fn):
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main() -> None:

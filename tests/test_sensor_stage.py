@@ -44,9 +44,10 @@ def test_member_k_of_a_batch_equals_its_single_run_with_every_sensor_on(scenario
         single = record_to_signals(alone, fly(alone.inputs), {})
         for name in noisy:
             assert np.array_equal(signals[name][k], single[name][0]), (k, name)
-    again = record_to_signals(batch, fly(batch.inputs), {})
-    for name in signals.channels:
-        assert np.array_equal(signals[name], again[name]), name
+    for threads in (1, 2, 3):  # the chunking over threads changes nothing
+        again = record_to_signals(batch, fly(batch.inputs, threads=threads), {})
+        for name in signals.channels:
+            assert np.array_equal(signals[name], again[name]), (threads, name)
 
 
 def test_the_seed_changes_the_noise_and_nothing_else(scenario_variant):

@@ -87,7 +87,7 @@ def _run_dir_names(plans: list[Plan]) -> list[str]:
 def execute(plans: list[Plan], out: Path | None, log) -> list[dict]:
     """Fly every scenario, evaluate its requirements, write artefacts; returns the runs."""
     runs = []
-    if not kernel_is_cached("simulation._fly_batch"):
+    if not kernel_is_cached("simulation._fly_members"):
         log("compiling the simulation kernel for this machine (once, about a minute; cached afterwards) ...")
     for plan, dir_name in zip(plans, _run_dir_names(plans)):
         sim = plan.scenario.simulation
