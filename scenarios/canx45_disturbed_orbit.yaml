@@ -6,7 +6,8 @@ name: canx45_disturbed_orbit
 description: >
   One orbit (5,800 s) of CanX-2's orbit (2024 TLE) with gravity-gradient, aerodynamic, solar
   radiation pressure and residual-dipole torques computed from the actual attitude; a 90 deg
-  slew of the thruster axis at t = 600 s; PD controller, truth estimator.
+  slew of the thruster axis at t = 600 s; PD controller, truth estimator; the Sinclair wheel
+  model, gyros, magnetometer, sun sensors with albedo, magnetorquers dumping wheel momentum.
 
 spacecraft:
   name: CanX-4&5
@@ -32,6 +33,17 @@ spacecraft:
       viscous_damping_n_m_s: 1.0e-7
     - {<<: *wheel, axis_b: [0, 1, 0]}
     - {<<: *wheel, axis_b: [0, 0, 1]}
+  # Sensors of the GNB bus at their reference defaults (reference section 4; each figure the
+  # reference does not give is an ASSUMPTION stated in adcs/sensors/*.py). CanX-4&5 carries
+  # gyros, no star tracker. With `estimator: truth` the flight software does not use them yet,
+  # except the magnetometer and the wheel tachometers for the dumping law below.
+  sensors:
+    gyro: {}
+    magnetometer: {}
+    sun_sensors: {}
+  # ASSUMPTION: 0.2 A m^2 per axis, typical of nanosatellite torque rods and coils; the
+  # reference says only that three orthogonal magnetorquers dump momentum.
+  magnetorquers: {max_dipole_a_m2: 0.2}
 
 body_axes:
   thruster: [1, 0, 0]     # +X face carries the thrusters (reference section 1)
@@ -44,7 +56,11 @@ initial:
 
 flight_software:
   control_period_s: 1.0   # the GNB flight software runs at 1 Hz (reference section 2)
-  estimator: truth        # sensors and the EKF come later
+  estimator: truth        # the EKF comes with the flight-software issue
+  # ASSUMPTION: gain 0.002 1/s (the momentum error perpendicular to the field decays in about
+  # 8 min); the reference gives the dumping duty, not a gain. Holds the wheels near 25 rad/s:
+  # without it the 90 deg slew leaves the x wheel near 0 rad/s, in its drop-out band.
+  magnetorquer_law: {type: dumping, gain_per_s: 0.002}
   controller:
     type: pd              # CanX-4&5 uses PD (reference section 7)
     # DESIGN CHOICE: the specification is 2 % settling <= 50 s with 5 % overshoot. With ideal

@@ -117,3 +117,11 @@ def test_a_sensor_needs_an_orbit_and_a_law_needs_its_hardware(scenario_variant, 
 
     assert main([str(scenario_variant(ORBIT, edit_scenario=law_without_mtq))]) == 2
     assert "flight_software.magnetorquer_law: needs spacecraft.magnetorquers" in capsys.readouterr().err
+
+
+def test_the_bundled_orbit_run_writes_a_sensor_plot(root, tmp_path):
+    from verify.cli import main
+
+    out = tmp_path / "out"
+    assert main([str(root / "scenarios" / ORBIT), "--out", str(out)]) == 0
+    assert (out / "canx45_disturbed_orbit" / "sensors.png").stat().st_size > 50_000

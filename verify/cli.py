@@ -28,7 +28,7 @@ from verify.evaluate import evaluate
 from verify.output import OutputDirError, check_output_dir, write_bytes, write_with
 from verify.report.junit import junit_document
 from verify.report.matrix import matrix_text
-from verify.report.plots import plot_environment, plot_requirement
+from verify.report.plots import plot_environment, plot_requirement, plot_sensors
 from verify.report.results import dumps, results_document
 from verify.requirements import RequirementFile
 
@@ -119,7 +119,8 @@ def execute(plans: list[Plan], out: Path | None, log) -> list[dict]:
                 write_with(
                     run_dir / "environment.png", lambda p: plot_environment(signals, p, scenario_name=plan.scenario.name)
                 )
-            log(f"  wrote {run_dir}/ (signals.npz, {len(verdicts)} requirement plot(s))")
+            write_with(run_dir / "sensors.png", lambda p: plot_sensors(signals, p, scenario_name=plan.scenario.name))
+            log(f"  wrote {run_dir}/ (signals.npz, {len(verdicts)} requirement plot(s), sensors.png)")
     return runs
 
 

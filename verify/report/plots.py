@@ -145,3 +145,71 @@ def plot_environment(signals: Signals, path: Path, *, scenario_name: str, member
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
+
+
+def _angle_deg(u, v):
+    """Angle (deg) between row vectors."""
+    return np.rad2deg(np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, axis=-1)))
+
+
+def _sensor_panels(signals: Signals, member: int):
+    """(title, y label, [(label, values with NaN where invalid)]) for each fitted sensor or actuator."""
+    panels = []
+    valid = lambda name: signals[name][member] > 0  # noqa: E731
+    if "omega_b_meas" in signals:
+        err = np.rad2deg(signals["omega_b_meas"][member] - signals["omega_b_true"][member])
+        bias = np.rad2deg(signals["gyro_bias_b"][member])
+        panels.append(("gyros: reading - truth, and the true bias", "deg/s",
+                       [(f"error {a}", err[:, i]) for i, a in enumerate("xyz")] + [(f"bias {a}", bias[:, i]) for i, a in enumerate("xyz")]))
+    if "b_b_meas" in signals:
+        ok = valid("mag_valid")
+        err = np.where(ok[:, None], 1e6 * (signals["b_b_meas"][member] - signals["b_b_true"][member]), np.nan)
+        panels.append(("magnetometer: processed field - truth (gaps: radios on)", "uT",
+                       [(f"error {a}", err[:, i]) for i, a in enumerate("xyz")]))
+    if "q_bi_meas" in signals:
+        err = np.where(valid("st_valid"), np.rad2deg(signals["st_error"][member]) * 3600.0, np.nan)
+        panels.append(("star tracker: attitude error (gaps: excluded)", "arcsec", [("error", err)]))
+    if "sun_b_meas" in signals:
+        ok = valid("sun_meas_valid")
+        err = np.where(ok, _angle_deg(signals["sun_b_meas"][member], signals["sun_b_true"][member]), np.nan)
+        sunlit = signals["sunlit_fraction"][0] > 0.5
+        wrong = np.where((signals["css_selection_correct"][member] > 0) | ~sunlit, np.nan, 0.0)
+        panels.append(("sun sensors: FSS vector error (gaps: eclipse or out of view; marks: in sunlight the CSS chose another face)",
+                       "deg", [("FSS error", err), ("wrong CSS selection", wrong)]))
+    speed, meas = signals["wheel_speed"][member], signals["wheel_speed_meas"][member]
+    panels.append(("wheels: true speed (lines) and tachometer (dots)", "rad/s",
+                   [(f"wheel {i + 1}", speed[:, i]) for i in range(speed.shape[1])]
+                   + [(f"tach {i + 1}", meas[:, i]) for i in range(meas.shape[1])]))
+    if "dipole_b" in signals:
+        dipole = signals["dipole_b"][member]
+        panels.append(("magnetorquers: dipole", "A m^2", [(f"m {a}", dipole[:, i]) for i, a in enumerate("xyz")]))
+    return panels
+
+
+def plot_sensors(signals: Signals, path: Path, *, scenario_name: str, member: int = 0) -> Path:
+    """One panel per fitted sensor (its reading against its truth), the wheels and the
+    magnetorquers, eclipses shaded where there is an orbit."""
+    panels = _sensor_panels(signals, member)
+    t = signals.t_s
+    fig, axes = plt.subplots(len(panels), 1, figsize=(11, 2.3 * len(panels) + 0.6), sharex=True, layout="constrained", squeeze=False)
+    for ax, (title, unit, series) in zip(axes[:, 0], panels):
+        for label, values in series:
+            dots = label.startswith(("tach", "wrong", "bias"))
+            if label.startswith("wrong"):
+                ax.plot(t, values, "v", color="tab:red", ms=3, label=label)
+            elif dots:
+                ax.plot(t, values, ".", ms=1.5, label=label)
+            else:
+                ax.plot(t, values, lw=0.8, label=label)
+        if "sunlit_fraction" in signals:
+            _shade_eclipses(ax, t, signals["sunlit_fraction"][0], label=False)
+        ax.set_title(title, fontsize=9)
+        ax.set_ylabel(f"[{unit}]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, ncol=6, loc="upper right")
+    axes[-1, 0].set_xlabel("time [s]")
+    axes[-1, 0].set_xlim(t[0], t[-1])
+    fig.suptitle(f"{scenario_name}: sensors and actuators (member {member})", fontsize=10)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
