@@ -17,6 +17,7 @@ def with_sensors(dumping_gain=None, bdot_gain=None, duration_s=None, targets=Non
     def edit(s):
         s["spacecraft"]["sensors"] = dict(ALL_SENSORS)
         s["spacecraft"]["magnetorquers"] = {"max_dipole_a_m2": 0.2}
+        s["flight_software"].pop("magnetorquer_law", None)  # only the law asked for
         if dumping_gain is not None:
             s["flight_software"]["magnetorquer_law"] = {"type": "dumping", "gain_per_s": dumping_gain}
         if bdot_gain is not None:
@@ -113,6 +114,7 @@ def test_a_sensor_needs_an_orbit_and_a_law_needs_its_hardware(scenario_variant, 
     assert "spacecraft.sensors.magnetometer: magnetometer reads the orbit" in capsys.readouterr().err
 
     def law_without_mtq(s):
+        s["spacecraft"].pop("magnetorquers", None)
         s["flight_software"]["magnetorquer_law"] = {"type": "dumping", "gain_per_s": 0.001}
 
     assert main([str(scenario_variant(ORBIT, edit_scenario=law_without_mtq))]) == 2
