@@ -25,7 +25,7 @@ from adcs.config.environment_schema import EnvironmentConfig, disturbance_params
 from adcs.config.loader import FieldError
 from adcs.config.scenario_schema import Scenario
 from adcs.config.units import DEG
-from adcs.dynamics import make_rigid_body_wheels, plant_from_config
+from adcs.dynamics import RigidBodyWheels, plant_from_config
 from adcs.environment.disturbances import no_disturbances
 from adcs.environment.magfield import IGRF_VALID_FROM, IGRF_VALID_TO
 from adcs.environment.orbit import satrec_epoch
@@ -111,10 +111,8 @@ def build(
     """
     seed = scenario.simulation.seed if seed is None else seed
     craft, fsw, n = scenario.spacecraft, scenario.flight_software, batch_size
-    one = make_rigid_body_wheels(
-        craft.inertia_kg_m2, [w.axis_b for w in craft.wheels], [w.rotor_inertia_kg_m2 for w in craft.wheels],
-        [w.viscous_damping_n_m_s for w in craft.wheels],
-    )
+    plant = plant_from_config(craft, n)
+    one = RigidBodyWheels(*(a[0] for a in plant))  # the nominal member, for the designs
     bias_speed = np.array([w.bias_speed_rad_s for w in craft.wheels])
     bias_momentum_b = (one.rotor_inertia * bias_speed) @ one.wheel_axes_b
 
@@ -142,7 +140,7 @@ def build(
         timing=timing,
         member_keys=member_keys(seed, range(first_member, first_member + n)),
         x0=batched(x0, n),
-        plant=plant_from_config(craft, n),
+        plant=plant,
         drive=drive_from_config(craft.wheels, n, timing.frame_s / timing.n_sub),
         estimator=estimator_from_config(fsw),
         targets=targets_from_config(scenario.targets, x0[3:7], n),
