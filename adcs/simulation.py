@@ -35,6 +35,7 @@ flight software would issue there (they are not applied).
 
 from __future__ import annotations
 
+import math
 import os
 from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
@@ -60,6 +61,7 @@ from adcs.environment.stage import (
     external_torque_into,
 )
 from adcs.fsw.control import CONTROL_CHANNELS, ControllerParams, ControlRecord, control_into
+from adcs.fsw.ekf import workspace as ekf_workspace
 from adcs.fsw.estimator import ESTIMATE_CHANNELS, EstimateRecord, EstimatorParams, estimate_into
 from adcs.fsw.guidance import TARGET_CHANNELS, TargetRecord, TargetSchedule, target_into
 from adcs.fsw.momentum import MomentumLawParams, momentum_law_into
@@ -220,6 +222,13 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
     gyro_on = gyro.enabled[b] != 0.0
     mag_on = magnetometer.enabled[b] != 0.0
     st_on = star_tracker.enabled[b] != 0.0
+    ekf_work = ekf_workspace()
+    z_meas = np.zeros((4, 4))  # the estimator's view of the sensors (adcs.fsw.estimator.estimate_into)
+    ref_i = np.zeros((4, 3))
+    meas_valid = np.zeros(4, dtype=np.bool_)
+    bias_true = np.zeros(3)
+    u_prev = np.zeros(3)
+    wheel_prev = np.zeros(n_wheels)
     i_target = -1
     i_command = -1
     i_ext = -1
@@ -244,12 +253,27 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
             sun_sensors_measure_into(sun_sensors, b, k, key, x[3:7], env.sun_i[k], env.sun_distance_m[k],
                                      env.sunlit_fraction[k], albedo.u_i[k], albedo.e_w_m2[k], sun_sensors_rec)
         # 3. flight software: estimate -> target -> control
-        estimate_into(estimator, x, q_bi_est, omega_b_est)
+        if gyro_on:
+            meas_valid[0] = gyro_rec.gyro_valid[b, k] != 0.0
+            z_meas[0, 0:3] = gyro_rec.omega_b_meas[b, k]
+            bias_true[:] = gyro_rec.gyro_bias_b[b, k]
+        if mag_on:
+            meas_valid[1] = _unit_into(magnetometer_rec.b_b_meas[b, k], z_meas[1, 0:3]) and magnetometer_rec.mag_valid[b, k] != 0.0
+            _unit_into(env.b_i_t[k], ref_i[1])
+        if sun_sensors.enabled:
+            meas_valid[2] = sun_sensors_rec.sun_meas_valid[b, k] != 0.0
+            z_meas[2, 0:3] = sun_sensors_rec.sun_b_meas[b, k]
+            ref_i[2] = env.sun_i[k]
+        if st_on:
+            meas_valid[3] = star_tracker_rec.st_valid[b, k] != 0.0
+            z_meas[3] = star_tracker_rec.q_bi_meas[b, k]
+        estimate_into(estimator, b, k, timing.frame_s, x, bias_true, z_meas, ref_i, meas_valid, u_prev, wheel_prev,
+                      ekf_work, q_bi_est, omega_b_est, estimate)
         i_target = target_into(targets, b, t_k, i_target, q_hold, q_ti)
         i_command = control_into(controller, b, t_k, i_command, q_bi_est, omega_b_est, q_ti, plant.wheel_axes_b,
                                  q_bt, u_b, tau_cmd)
-        estimate.q_bi_est[b, k] = q_bi_est
-        estimate.omega_b_est[b, k] = omega_b_est
+        u_prev[:] = u_b
+        wheel_prev[:] = wheels.wheel_speed_meas[b, k]
         target.q_ti[b, k] = q_ti
         control.q_bt[b, k] = q_bt
         control.torque_demand_b[b, k] = u_b
@@ -290,6 +314,18 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
                 rk4_step_into(x, dt, tau_applied, tau_ext, plant, work, x_next)
                 x[:] = x_next
         loads.wheel_torque_motor[b, k] = tau_sum / n_steps
+
+
+@njit(cache=True, inline="always")
+def _unit_into(v, out):
+    """out = v / |v|; False (out zero) for a zero vector."""
+    n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    if n == 0.0:
+        out[:] = 0.0
+        return False
+    for r in range(3):
+        out[r] = v[r] / n
+    return True
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

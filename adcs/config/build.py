@@ -142,7 +142,7 @@ def build(
         x0=batched(x0, n),
         plant=plant,
         drive=drive_from_config(craft.wheels, n, timing.frame_s / timing.n_sub),
-        estimator=estimator_from_config(fsw),
+        estimator=estimator_from_config(fsw, sensors, one, x0[3:7], n),
         targets=targets_from_config(scenario.targets, x0[3:7], n),
         controller=controller,
         external=external_torque_from_config(scenario.external_torque, n),

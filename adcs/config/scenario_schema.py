@@ -20,6 +20,7 @@ from adcs.config.budget import MAX_SUBSTEPS_PER_FRAME, estimate_run_bytes, human
 from adcs.config.environment_schema import EnvironmentConfig
 from adcs.config.loader import ConfigModel as Strict, FieldError
 from adcs.config.units import DEG
+from adcs.fsw.estimator import EkfConfig
 from adcs.sensors.gyro import GyroConfig
 from adcs.sensors.magnetometer import MagnetometerConfig
 from adcs.sensors.star_tracker import StarTrackerConfig
@@ -126,6 +127,11 @@ class SensorsSpec(Strict):
     star_tracker: StarTrackerConfig | None = None
     sun_sensors: SunSensorsConfig | None = None
 
+    def fitted(self) -> list[str]:
+        """Sensors present and enabled, in adcs.fsw.ekf.SENSOR_NAMES order."""
+        return [name for name in ("gyro", "magnetometer", "sun_sensors", "star_tracker")
+                if getattr(self, name) is not None and getattr(getattr(self, name), "enabled", True)]
+
     def needing_environment(self) -> list[str]:
         """Fitted sensors that read the orbit, the field or the sun."""
         return [name for name in ("magnetometer", "star_tracker", "sun_sensors") if getattr(self, name) is not None]
@@ -228,7 +234,8 @@ MomentumLawSpec = Annotated[Union[DumpingLawSpec, BdotLawSpec], Field(discrimina
 
 class FlightSoftwareSpec(Strict):
     control_period_s: float = Field(1.0, gt=0)
-    estimator: Literal["truth"] = "truth"
+    estimator: Literal["truth"] | EkfConfig = Field(
+        "truth", description="truth: the flight software sees the true state; {type: ekf, ...}: the GNB EKF on the sensors")
     controller: ControllerSpec
     magnetorquer_law: MomentumLawSpec | None = Field(None, description="what the magnetorquers do; absent: nothing")
 
@@ -391,6 +398,16 @@ class Scenario(Strict):
             raise FieldError(
                 ("spacecraft", "sensors", needing[0]), f"{needing[0]} reads the orbit, field or sun: the scenario needs an 'environment'"
             )
+        estimator = self.flight_software.estimator
+        if estimator != "truth":
+            fitted = self.spacecraft.sensors.fitted()
+            for j, name in enumerate(estimator.cascade_order or []):
+                if name not in fitted:
+                    raise FieldError(("flight_software", "estimator", "cascade_order", j),
+                                     f"{name!r} is not fitted (spacecraft.sensors lists {fitted or 'none'})")
+            if not set(fitted) & {"magnetometer", "sun_sensors", "star_tracker"}:
+                raise FieldError(("flight_software", "estimator"),
+                                 "the EKF needs an attitude sensor: a magnetometer, sun sensors or a star tracker in spacecraft.sensors")
         if self.flight_software.magnetorquer_law is not None:
             if self.spacecraft.magnetorquers is None:
                 raise FieldError(("flight_software", "magnetorquer_law"), "needs spacecraft.magnetorquers")
