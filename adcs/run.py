@@ -12,6 +12,7 @@ from adcs.attitude import principal_angle, quat_to_matrix
 from adcs.config.build import BuiltScenario, build
 from adcs.config.loader import load_model
 from adcs.config.scenario_schema import Scenario
+from adcs.fsw.modes import MODE_ACTIVE, MODE_NAMES
 from adcs.signals import Channel, Event, Signals, pointing_error, target_change_events
 from adcs.simulation import STAGE_CHANNELS, FlightRecord, fly
 
@@ -47,6 +48,17 @@ def stage_channels(record: FlightRecord) -> dict[str, Channel]:
     return channels
 
 
+def mode_events(t_s, modes) -> list[Event]:
+    """A ``mode_<name>`` event at each switch of the mode schedule inside the run (adcs.fsw.modes);
+    the first row counts as a switch unless it sets the mode in force before it (active) at t = 0."""
+    events, previous = [], MODE_ACTIVE
+    for time_s, code in zip(modes.times, modes.modes):
+        if 0.0 <= time_s <= t_s[-1] and int(code) != previous:
+            events.append(Event(f"mode_{MODE_NAMES[int(code)]}", float(time_s)))
+        previous = int(code)
+    return events
+
+
 def record_to_signals(built: BuiltScenario, record: FlightRecord, provenance: dict) -> Signals:
     """Name the stages' arrays, add the derived error signals and the events."""
     inp, truth = built.inputs, record.truth
@@ -79,13 +91,18 @@ def record_to_signals(built: BuiltScenario, record: FlightRecord, provenance: di
         ch[f"pointing_error_{name}"] = Channel(
             pointing_error(q_bt, axis), "rad", "-", f"angle between body axis {name} {axis.tolist()} and its target"
         )
+    thrust = built.guidance.thrust
+    kinds = None if thrust is None else ["target_change" if kind == 0 else "target_adjustment" for kind in thrust.row_kind]
     events = target_change_events(
-        built.t_s, inp.targets.times, inp.targets.q_ti[0], inp.x0[0, 3:7], built.body_axes_b
+        built.t_s, inp.targets.times, inp.targets.q_ti[0], inp.x0[0, 3:7], built.body_axes_b, kinds
     )
+    firings = built.guidance.firings
+    events += [Event("thruster_firing", float(t)) for t in firings.times_s if 0.0 <= t <= built.t_s[-1]]
+    events += mode_events(built.t_s, inp.modes)
     if env is not None:
         for start, end in env.eclipse_windows():
             events += [Event("eclipse_entry", float(start)), Event("eclipse_exit", float(end))]
-        events.sort(key=lambda e: e.time_s)
+    events.sort(key=lambda e: e.time_s)
     return Signals(t_s=built.t_s, channels=ch, events=events, provenance=provenance)
 
 

@@ -13,3 +13,12 @@ def schedule_index(times, t, index):
     while index + 1 < times.shape[0] and times[index + 1] <= t + 1e-9:
         index += 1
     return index
+
+
+def strictly_ascending(rows):
+    """Schedule rows (each with ``time_s``) unchanged, or ValueError if their times do not strictly
+    ascend (the check every schedule of a scenario shares)."""
+    times = [r.time_s for r in rows or []]
+    if any(b <= a for a, b in zip(times, times[1:])):
+        raise ValueError(f"rows must be in strictly ascending time_s order, got {times}")
+    return rows

@@ -83,12 +83,14 @@ def pointing_error(q_bt: np.ndarray, axis_b: np.ndarray) -> np.ndarray:
     return axis_angle_between(axis_b, rotate(quat_to_matrix(q_bt), axis_b))
 
 
-def target_change_events(t_s, target_times, target_q_ti, q_initial, body_axes_b) -> list[Event]:
+def target_change_events(t_s, target_times, target_q_ti, q_initial, body_axes_b, kinds=None) -> list[Event]:
     """One event per scheduled target that differs from the attitude held before it, inside
-    the run; its steps are the commanded change of attitude_error and of each pointing error."""
+    the run; its steps are the commanded change of attitude_error and of each pointing error.
+    ``kinds`` (one per row) names each row's event; default "target_change" for every row."""
     events = []
     previous = np.asarray(q_initial)
-    for time_s, q_ti in zip(target_times, target_q_ti):
+    kinds = ["target_change"] * len(target_times) if kinds is None else kinds
+    for time_s, q_ti, kind in zip(target_times, target_q_ti, kinds):
         if not (0.0 <= time_s <= t_s[-1]):
             continue
         slew = float(attitude_angle_between(q_ti, previous))
@@ -98,6 +100,6 @@ def target_change_events(t_s, target_times, target_q_ti, q_initial, body_axes_b)
             for name, axis in body_axes_b.items():
                 # the axis' inertial target direction before and after: C_ti^T a
                 steps[f"pointing_error_{name}"] = float(axis_angle_between(c_old.T @ axis, c_new.T @ axis))
-            events.append(Event("target_change", float(time_s), steps))
+            events.append(Event(kind, float(time_s), steps))
         previous = q_ti
     return events

@@ -49,7 +49,7 @@ from adcs.actuators.magnetorquer import (
 from adcs.actuators.reaction_wheel import (
     WHEEL_CHANNELS, WheelDrive, WheelRecord, member_drive, wheel_motor_torque_into, wheel_speed_reading_into,
 )
-from adcs.attitude import rotate_into
+from adcs.attitude import error_quaternion_into, rotate_into
 from adcs.channels import allocate, floats_per_sample
 from adcs.dynamics import (
     LOADS_CHANNELS, TRUTH_CHANNELS, LoadsRecord, RigidBodyWheels, TruthRecord, member_plant, rk4_step_into,
@@ -63,7 +63,8 @@ from adcs.environment.stage import (
 from adcs.fsw.control import CONTROL_CHANNELS, ControllerParams, ControlRecord, control_into
 from adcs.fsw.ekf import workspace as ekf_workspace
 from adcs.fsw.estimator import ESTIMATE_CHANNELS, EstimateRecord, EstimatorParams, estimate_into
-from adcs.fsw.guidance import TARGET_CHANNELS, TargetRecord, TargetSchedule, target_into
+from adcs.fsw.guidance import TARGET_CHANNELS, TargetParams, TargetRecord, target_into, target_workspace
+from adcs.fsw.modes import MODE_ACTIVE, MODE_CHANNELS, MODE_DETUMBLE, ModeRecord, ModeSchedule
 from adcs.fsw.momentum import MomentumLawParams, momentum_law_into
 from adcs.sensors.gyro import GYRO_CHANNELS, GyroParams, GyroRecord, gyro_measure_into
 from adcs.sensors.magnetometer import (
@@ -72,6 +73,7 @@ from adcs.sensors.magnetometer import (
 from adcs.sensors.star_tracker import (
     STAR_TRACKER_CHANNELS, StarTrackerParams, StarTrackerRecord, star_tracker_measure_into,
 )
+from adcs.schedule import schedule_index
 from adcs.sensors.sun_sensors import SUN_SENSOR_CHANNELS, SunSensorParams, SunSensorRecord, sun_sensors_measure_into
 
 
@@ -90,7 +92,7 @@ class FlightInputs(NamedTuple):
     plant: RigidBodyWheels  # (N, ...) arrays
     drive: WheelDrive  # (N, W) arrays
     estimator: EstimatorParams
-    targets: TargetSchedule
+    targets: TargetParams
     controller: ControllerParams
     external: ExternalTorque
     environment: EnvironmentArrays  # (T, ...) shared by the batch
@@ -102,6 +104,7 @@ class FlightInputs(NamedTuple):
     albedo: AlbedoCells  # (T, M, ...) shared by the batch
     magnetorquers: MagnetorquerParams
     momentum_law: MomentumLawParams
+    modes: ModeSchedule
 
     def active_stages(self) -> set[str]:
         """Stages that record (:func:`recorded_stages`)."""
@@ -139,6 +142,7 @@ class FlightRecord(NamedTuple):
     star_tracker: StarTrackerRecord
     sun_sensors: SunSensorRecord
     magnetorquers: MagnetorquerRecord
+    modes: ModeRecord
 
 
 #: channel specifications of each FlightRecord field, in the same order
@@ -155,6 +159,7 @@ STAGE_CHANNELS = {
     "star_tracker": (StarTrackerRecord, STAR_TRACKER_CHANNELS),
     "sun_sensors": (SunSensorRecord, SUN_SENSOR_CHANNELS),
     "magnetorquers": (MagnetorquerRecord, MAGNETORQUER_CHANNELS),
+    "modes": (ModeRecord, MODE_CHANNELS),
 }
 
 
@@ -183,9 +188,9 @@ def record_floats_per_sample(n_wheels: int, stages: set[str]) -> int:
 
 @njit(cache=True, error_model="numpy")
 def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets, controller, external, env, shared_disturbances,
-                gyro, magnetometer, star_tracker, sun_sensors, albedo, mtq, momentum_law,
+                gyro, magnetometer, star_tracker, sun_sensors, albedo, mtq, momentum_law, modes,
                 truth, estimate, target, control, wheels, loads, environment,
-                gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec, mtq_rec):
+                gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec, mtq_rec, mode_rec):
     n_wheels = x0.shape[1] - 7
     key = member_keys[b]
     plant = member_plant(plant_n, b)
@@ -207,6 +212,10 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
     q_ti = np.empty(4)
     q_bt = np.empty(4)
     u_b = np.zeros(3)
+    integral = np.zeros(3)  # the controller's integral state p (PID)
+    omega_t_t = np.zeros(3)  # target frame rate (target axes), fed forward
+    q_prev = q_hold.copy()  # the previous frame's target (sign continuity)
+    target_work = target_workspace()
     tau_cmd = np.zeros(n_wheels)
     tau_motor = np.zeros(n_wheels)
     tau_applied = np.zeros(n_wheels)
@@ -232,6 +241,7 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
     i_target = -1
     i_command = -1
     i_ext = -1
+    i_mode = -1
     dt = timing.frame_s / timing.n_sub
     for k in range(timing.n_frames + 1):
         t_k = k * timing.frame_s
@@ -269,9 +279,19 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
             z_meas[3] = star_tracker_rec.q_bi_meas[b, k]
         estimate_into(estimator, b, k, timing.frame_s, x, bias_true, z_meas, ref_i, meas_valid, u_prev, wheel_prev,
                       ekf_work, q_bi_est, omega_b_est, estimate)
-        i_target = target_into(targets, b, t_k, i_target, q_hold, q_ti)
-        i_command = control_into(controller, b, t_k, i_command, q_bi_est, omega_b_est, q_ti, plant.wheel_axes_b,
-                                 q_bt, u_b, tau_cmd)
+        i_target = target_into(targets, b, t_k, i_target, q_hold, env.r_i_m[k], env.v_i_m_s[k], q_prev, q_ti,
+                               omega_t_t, target_work)
+        q_prev[:] = q_ti
+        i_mode = schedule_index(modes.times, t_k, i_mode)
+        mode = MODE_ACTIVE if i_mode < 0 else int(modes.modes[i_mode])
+        mode_rec.mode[b, k] = mode
+        if mode == MODE_ACTIVE:
+            i_command = control_into(controller, b, t_k, i_command, q_bi_est, omega_b_est, q_ti, omega_t_t,
+                                     plant.wheel_axes_b, integral, q_bt, u_b, tau_cmd)
+        else:  # detumble, passive: no wheel torque (the error is still recorded)
+            error_quaternion_into(q_bi_est, q_ti, q_bt)
+            u_b[:] = 0.0
+            tau_cmd[:] = 0.0
         u_prev[:] = u_b
         wheel_prev[:] = wheels.wheel_speed_meas[b, k]
         target.q_ti[b, k] = q_ti
@@ -280,8 +300,10 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
         control.wheel_torque_cmd[b, k] = tau_cmd
         if mtq.enabled:
             if mag_on:
-                momentum_law_into(momentum_law, b, t_k, magnetometer_rec.b_b_meas[b, k],
+                momentum_law_into(momentum_law, mode == MODE_DETUMBLE, b, t_k, magnetometer_rec.b_b_meas[b, k],
                                   magnetometer_rec.mag_valid[b, k] != 0.0, wheels.wheel_speed_meas[b, k], law_memory, m_cmd)
+                if mode != MODE_ACTIVE and mode != MODE_DETUMBLE:  # passive: no dipole
+                    m_cmd[:] = 0.0
             saturate_dipole_into(mtq, b, m_cmd, dipole)
             mtq_rec.dipole_b[b, k] = dipole
         # 4. actuators and plant over the frame (the last sample closes the run: nothing is
@@ -330,14 +352,14 @@ def _unit_into(v, out):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _fly_members(first, stop, timing, member_keys, x0, plant, drive, estimator, targets, controller, external, env,
-                 disturbances, gyro, magnetometer, star_tracker, sun_sensors, albedo, mtq, momentum_law,
+                 disturbances, gyro, magnetometer, star_tracker, sun_sensors, albedo, mtq, momentum_law, modes,
                  truth, estimate, target, control, wheels, loads, environment,
-                 gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec, mtq_rec):
+                 gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec, mtq_rec, mode_rec):
     for b in range(first, stop):
         _fly_member(b, timing, member_keys, x0, plant, drive, estimator, targets, controller, external, env, disturbances,
-                    gyro, magnetometer, star_tracker, sun_sensors, albedo, mtq, momentum_law,
+                    gyro, magnetometer, star_tracker, sun_sensors, albedo, mtq, momentum_law, modes,
                     truth, estimate, target, control, wheels, loads, environment,
-                    gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec, mtq_rec)
+                    gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec, mtq_rec, mode_rec)
 
 
 def fly(inputs: FlightInputs, *, threads: int | None = None) -> FlightRecord:

@@ -119,7 +119,8 @@ def make_inputs(
         drive=ideal_drive(n_w, max_torque, max_speed, plant.viscous_damping, compensation),
         targets=TargetSchedule(_arr([np.inf]), one(_unit(q0)[None])),
         controller=ControllerParams(
-            kind=CONTROLLER_OPEN_LOOP, kd=one(np.zeros(3)), kp=one(np.zeros(3)), wheel_from_body=one(np.zeros((n_w, 3))),
+            kind=CONTROLLER_OPEN_LOOP, frame_s=float(frame_s), shortest_error=True, k_w=one(np.zeros((3, 3))), k_e=one(np.zeros((3, 3))),
+            k_i=one(np.zeros((3, 3))), integral_limit_s=one(np.full(3, np.inf)), wheel_from_body=one(np.zeros((n_w, 3))),
             command_times=_arr(command_times), command_torque=one(cmd),
         ),
         external=ExternalTorque(_arr([0.0]), one(np.zeros((1, 3)))),
@@ -149,8 +150,8 @@ def member(inputs, b):
         drive=WheelDrive(*(own(a) for a in inputs.drive)),
         targets=inputs.targets._replace(q_ti=own(inputs.targets.q_ti)),
         controller=inputs.controller._replace(
-            kd=own(inputs.controller.kd), kp=own(inputs.controller.kp),
-            wheel_from_body=own(inputs.controller.wheel_from_body), command_torque=own(inputs.controller.command_torque),
+            k_w=own(inputs.controller.k_w), k_e=own(inputs.controller.k_e), k_i=own(inputs.controller.k_i),
+            integral_limit_s=own(inputs.controller.integral_limit_s), wheel_from_body=own(inputs.controller.wheel_from_body), command_torque=own(inputs.controller.command_torque),
         ),
         external=inputs.external._replace(torque_b=own(inputs.external.torque_b)),
     )

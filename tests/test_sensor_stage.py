@@ -52,12 +52,20 @@ def test_member_k_of_a_batch_equals_its_single_run_with_every_sensor_on(scenario
 
 
 def test_the_seed_changes_the_noise_and_nothing_else(scenario_variant):
-    path = scenario_variant(ORBIT, edit_scenario=with_sensors(duration_s=300))
+    def truth_estimator(s):
+        with_sensors(duration_s=300)(s)
+        s["flight_software"]["estimator"] = "truth"
+
+    path = scenario_variant(ORBIT, edit_scenario=truth_estimator)
     a = run_scenario(load_scenario(path), path, seed=1)[1]
     b = run_scenario(load_scenario(path), path, seed=2)[1]
     assert a.provenance["seed"] == 1 and b.provenance["seed"] == 2
     assert not np.array_equal(a["omega_b_meas"], b["omega_b_meas"])
     np.testing.assert_array_equal(a["q_bi"], b["q_bi"])  # truth estimator: the flight does not see the noise
+    path = scenario_variant(ORBIT, edit_scenario=with_sensors(duration_s=300))  # the bundled EKF
+    c = run_scenario(load_scenario(path), path, seed=1)[1]
+    d = run_scenario(load_scenario(path), path, seed=2)[1]
+    assert not np.array_equal(c["q_bi"], d["q_bi"])  # the EKF flies on the noisy sensors
 
 
 def _wheel_momentum_error(signals, built):

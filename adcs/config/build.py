@@ -30,11 +30,13 @@ from adcs.environment.disturbances import no_disturbances
 from adcs.environment.magfield import IGRF_VALID_FROM, IGRF_VALID_TO
 from adcs.environment.orbit import satrec_epoch
 from adcs.environment.precompute import EnvironmentTimeline, precompute_environment, run_start, satrec_from_config
-from adcs.environment.stage import environment_arrays, external_torque_from_config
+from adcs.environment.stage import ExternalTorque, environment_arrays, external_torque_from_config
 from adcs.fsw.control import controller_from_config
-from adcs.fsw.design import PDDesign
+from adcs.fsw.design import ControllerDesign
 from adcs.fsw.estimator import estimator_from_config
-from adcs.fsw.guidance import targets_from_config
+from adcs.fsw.guidance import GuidanceBuild, target_law_from_config
+from adcs.fsw.thrust_guidance import add_firings
+from adcs.fsw.modes import modes_from_config
 from adcs.fsw.momentum import momentum_law_from_config
 from adcs.sensors.gyro import gyro_from_config
 from adcs.sensors.magnetometer import magnetometer_from_config
@@ -49,11 +51,12 @@ class BuiltScenario:
     """A scenario ready to fly: kernel inputs plus what the report needs to know."""
 
     inputs: FlightInputs
-    design: PDDesign | None
+    design: ControllerDesign | None
     body_axes_b: dict[str, np.ndarray]
     wheel_bias_momentum_b: np.ndarray
     environment: EnvironmentTimeline | None
     seed: int  # the run seed the members' noise keys derive from (adcs.noise)
+    guidance: GuidanceBuild  # the target law's parameters, the generator's schedule and firings
 
     @property
     def n_members(self) -> int:
@@ -127,7 +130,8 @@ def build(
         n_sub=int(round(period / scenario.simulation.step_s)),
     )
     t_s = np.arange(timing.n_frames + 1) * period
-    controller, design = controller_from_config(fsw.controller, one, bias_momentum_b, period, scenario_dir, n)
+    controller, design = controller_from_config(fsw.controller, one, bias_momentum_b, period, scenario_dir, n,
+                                                fsw.error_quaternion)
     if scenario.environment is not None:
         timeline = _environment(scenario.environment, t_s)
         disturbances = disturbance_params_from_config(scenario.environment.disturbances, one.inertia_b)
@@ -135,17 +139,23 @@ def build(
         timeline, disturbances = None, no_disturbances(one.inertia_b)
     env = environment_arrays(timeline, t_s.size)
     sensors = craft.sensors
+    keys = member_keys(seed, range(first_member, first_member + n))
+    guidance = target_law_from_config(fsw.target_law, scenario.targets, x0[3:7], n, member_keys=keys,
+                                      duration_s=float(t_s[-1]), t_s=t_s, r_i_m=env.r_i_m, v_i_m_s=env.v_i_m_s)
+    external = external_torque_from_config(scenario.external_torque, n)
+    if guidance.firings.times_s.size:  # the thruster firings' jolts join the scheduled torque
+        external = ExternalTorque(*add_firings(external.times, external.torque_b, guidance.firings))
 
     inputs = FlightInputs(
         timing=timing,
-        member_keys=member_keys(seed, range(first_member, first_member + n)),
+        member_keys=keys,
         x0=batched(x0, n),
         plant=plant,
         drive=drive_from_config(craft.wheels, n, timing.frame_s / timing.n_sub),
         estimator=estimator_from_config(fsw, sensors, one, x0[3:7], n),
-        targets=targets_from_config(scenario.targets, x0[3:7], n),
+        targets=guidance.params,
         controller=controller,
-        external=external_torque_from_config(scenario.external_torque, n),
+        external=external,
         environment=env,
         disturbances=disturbances,
         gyro=gyro_from_config(sensors.gyro, n),
@@ -154,10 +164,11 @@ def build(
         sun_sensors=sun_sensors_from_config(sensors.sun_sensors, n),
         albedo=albedo_from_config(sensors.sun_sensors, env.r_i_m, env.sun_i, env.sun_distance_m),
         magnetorquers=magnetorquers_from_config(craft.magnetorquers, n),
-        momentum_law=momentum_law_from_config(fsw.magnetorquer_law, one, bias_momentum_b, n),
+        momentum_law=momentum_law_from_config(fsw.magnetorquer_law, one, bias_momentum_b, n, fsw.detumble_gain_a_m2_s_per_t),
+        modes=modes_from_config(fsw.modes),
     )
     axes = {name: np.array(a) / np.linalg.norm(a) for name, a in scenario.body_axes.items()}
     return BuiltScenario(
         inputs=inputs, design=design, body_axes_b=axes, wheel_bias_momentum_b=bias_momentum_b, environment=timeline,
-        seed=seed,
+        seed=seed, guidance=guidance,
     )

@@ -21,6 +21,9 @@ from adcs.config.environment_schema import EnvironmentConfig
 from adcs.config.loader import ConfigModel as Strict, FieldError
 from adcs.config.units import DEG
 from adcs.fsw.estimator import EkfConfig
+from adcs.fsw.guidance import TargetLawConfig, target_law_problems
+from adcs.fsw.modes import ModeRow
+from adcs.schedule import strictly_ascending
 from adcs.sensors.gyro import GyroConfig
 from adcs.sensors.magnetometer import MagnetometerConfig
 from adcs.sensors.star_tracker import StarTrackerConfig
@@ -182,13 +185,76 @@ class InitialState(Strict):
     )
 
 
-class PDControllerSpec(Strict):
+class _TimeDomainSpecs(Strict):
+    """The second-order time-domain specifications a design places its dominant poles from."""
+
+    settling_time_s: float = Field(gt=0, description="2 % settling time spec of the design, Ts ~ 4 / (zeta wn)")
+    overshoot_pct: float = Field(
+        gt=0, lt=100, description="percent overshoot spec of the design, 100 exp(-zeta pi / sqrt(1 - zeta^2))"
+    )
+
+
+class PDControllerSpec(_TimeDomainSpecs):
     """Per-axis discrete pole placement from time-domain specs (reference section 7)."""
 
     type: Literal["pd"]
-    settling_time_s: float = Field(gt=0, description="2 % settling time spec of the design")
-    overshoot_pct: float = Field(gt=0, lt=100)
     axis_spread: float = Field(0.05, ge=0, lt=0.5, description="axis j designed for Ts (1 - spread j)")
+
+
+class PIDControllerSpec(_TimeDomainSpecs):
+    """BRITE's controller: the per-axis PD poles plus an integral state p = int e per axis, with
+    its pole near the real part of the PD poles (reference section 7)."""
+
+    type: Literal["pid"]
+    axis_spread: float = Field(0.05, ge=0, lt=0.5, description="axis j designed for Ts (1 - spread j)")
+    integral_pole_factor: float = Field(
+        1.0,
+        gt=0,
+        description="integral pole z = exp(f Re(s) T), s an axis's PD pole. ASSUMPTION: the source says only "
+        "'near the real part of the PD poles'; the default 1 puts it exactly there (|z| of the PD pair)",
+    )
+    integral_limit_s: float | None = Field(
+        None,
+        gt=0,
+        description="anti-windup: each integral component is clamped to |p_j| <= this (p = int e dt, in s); "
+        "absent: unlimited (the source describes no anti-windup)",
+    )
+
+
+class LQRControllerSpec(Strict):
+    """Discrete LQR on the full linearised plant x = [w; e], R = 1, Q diagonal (reference section 7)."""
+
+    type: Literal["lqr"]
+    rate_weight: float = Field(
+        1e-6,
+        gt=0,
+        description="Q weight on each body rate (SI: w in rad/s, u in N m, R = 1). ASSUMPTION: the source gives "
+        "only the ratios; 1e-6 gives CanX-4&5 poles near those of a 30 s PD design, while 1 gives the source's "
+        "'aggressive poles' (|z| < 0.11)",
+    )
+    attitude_to_rate_ratio: float = Field(
+        10.0, gt=0, description="Q weight on each attitude error component e over that on a rate (source: 10)"
+    )
+    weight_nudge: float = Field(
+        0.01, ge=0, lt=1, description="diagonal term j = 0..5 of Q multiplied by (1 + nudge j) (source: 1 % apart)"
+    )
+    design_for_bias: bool = Field(
+        False,
+        description="design on the plant with the wheel bias momentum; false (default): on the zero-bias plant, "
+        "which the source found better when flown on biased wheels",
+    )
+
+
+class ButterworthControllerSpec(_TimeDomainSpecs):
+    """The spec pole pair plus four 4th-order Butterworth poles scaled by the spec's wn, placed
+    on the full linearised plant (reference section 7)."""
+
+    type: Literal["butterworth"]
+    design_for_bias: bool = Field(
+        False,
+        description="design on the plant with the wheel bias momentum; false (default): on the zero-bias plant, "
+        "which the source found better when flown on biased wheels",
+    )
 
 
 class TorqueCommandRow(Strict):
@@ -212,7 +278,10 @@ class OpenLoopSpec(Strict):
         return self
 
 
-ControllerSpec = Annotated[Union[PDControllerSpec, OpenLoopSpec], Field(discriminator="type")]
+ControllerSpec = Annotated[
+    Union[PDControllerSpec, PIDControllerSpec, LQRControllerSpec, ButterworthControllerSpec, OpenLoopSpec],
+    Field(discriminator="type"),
+]
 
 
 class DumpingLawSpec(Strict):
@@ -237,7 +306,26 @@ class FlightSoftwareSpec(Strict):
     estimator: Literal["truth"] | EkfConfig = Field(
         "truth", description="truth: the flight software sees the true state; {type: ekf, ...}: the GNB EKF on the sensors")
     controller: ControllerSpec
-    magnetorquer_law: MomentumLawSpec | None = Field(None, description="what the magnetorquers do; absent: nothing")
+    magnetorquer_law: MomentumLawSpec | None = Field(None, description="what the magnetorquers do in active mode; absent: nothing")
+    error_quaternion: Literal["shortest", "as_computed"] = Field(
+        "shortest", description="shortest: q_bt with eta >= 0 (the shorter way to the target); as_computed: q_bi (x) "
+                                "q_ti^-1 as the product gives it, like the source's eq. 3.9 (a target sign flip kicks "
+                                "the controller; for the control-law singularity study)")
+    target_law: TargetLawConfig | None = Field(
+        None, description="thrust_vector (CanX-4&5, reference section 6) or lvlh pointing; absent: the quaternion 'targets'")
+    modes: list[ModeRow] = Field(
+        default_factory=list, description="mode schedule (adcs.fsw.modes): detumble, passive, active; absent: active throughout")
+    detumble_gain_a_m2_s_per_t: float | None = Field(
+        None, gt=0, description="k_bdot of the detumble mode's B-dot law (m = -k db_b/dt); needed by a detumble row")
+
+    _modes_ascending = field_validator("modes")(lambda rows: strictly_ascending(rows))
+
+    @model_validator(mode="after")
+    def _detumble_gain(self):
+        for j, row in enumerate(self.modes):
+            if row.mode == "detumble" and self.detumble_gain_a_m2_s_per_t is None:
+                raise FieldError(("modes", j, "mode"), "detumble needs flight_software.detumble_gain_a_m2_s_per_t (the B-dot gain)")
+        return self
 
 
 class TargetSpec(Strict):
@@ -298,13 +386,7 @@ class Scenario(Strict):
             _unit_vector_check(axis, f"body_axes.{name}")
         return v
 
-    @field_validator("targets", "external_torque")
-    @classmethod
-    def _ascending(cls, rows):
-        times = [r.time_s for r in rows]
-        if any(b <= a for a, b in zip(times, times[1:])):
-            raise ValueError(f"rows must be in strictly ascending time_s order, got {times}")
-        return rows
+    _ascending = field_validator("targets", "external_torque")(lambda rows: strictly_ascending(rows))
 
     def optional_stages(self) -> set[str]:
         """The optional stages of the frame loop this scenario has (adcs.simulation.OPTIONAL_STAGES)."""
@@ -398,6 +480,9 @@ class Scenario(Strict):
             raise FieldError(
                 ("spacecraft", "sensors", needing[0]), f"{needing[0]} reads the orbit, field or sun: the scenario needs an 'environment'"
             )
+        for problem in target_law_problems(self.flight_software.target_law, n_targets=len(self.targets),
+                                           has_environment=self.environment is not None):
+            raise FieldError(("flight_software", "target_law"), problem)
         estimator = self.flight_software.estimator
         if estimator != "truth":
             fitted = self.spacecraft.sensors.fitted()
@@ -408,6 +493,12 @@ class Scenario(Strict):
             if not set(fitted) & {"magnetometer", "sun_sensors", "star_tracker"}:
                 raise FieldError(("flight_software", "estimator"),
                                  "the EKF needs an attitude sensor: a magnetometer, sun sensors or a star tracker in spacecraft.sensors")
+        detumble = [j for j, row in enumerate(self.flight_software.modes) if row.mode == "detumble"]
+        if detumble:
+            if self.spacecraft.magnetorquers is None:
+                raise FieldError(("flight_software", "modes", detumble[0], "mode"), "detumble needs spacecraft.magnetorquers")
+            if self.spacecraft.sensors.magnetometer is None:
+                raise FieldError(("flight_software", "modes", detumble[0], "mode"), "detumble needs a magnetometer (spacecraft.sensors.magnetometer)")
         if self.flight_software.magnetorquer_law is not None:
             if self.spacecraft.magnetorquers is None:
                 raise FieldError(("flight_software", "magnetorquer_law"), "needs spacecraft.magnetorquers")
@@ -417,11 +508,12 @@ class Scenario(Strict):
 
     @model_validator(mode="after")
     def _controllable(self):
-        """A 3-axis PD design exists: wheel axes span 3-D and the settling spec is reachable."""
+        """A 3-axis closed-loop design exists: wheel axes span 3-D and the settling spec (if the
+        controller has one) is reachable."""
         controller, period = self.flight_software.controller, self.flight_software.control_period_s
-        if not isinstance(controller, PDControllerSpec):
+        if isinstance(controller, OpenLoopSpec):
             return self
-        if controller.settling_time_s < 2 * period:
+        if isinstance(controller, _TimeDomainSpecs) and controller.settling_time_s < 2 * period:
             raise FieldError(
                 ("flight_software", "controller", "settling_time_s"),
                 f"settling_time_s={controller.settling_time_s:g} is shorter than two control periods "

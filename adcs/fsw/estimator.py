@@ -12,7 +12,9 @@ tachometers, its own commanded torque and the on-board ephemeris, never the trut
          monolithic: all blocks stacked into one update, or
          cascaded (GNB): one update per sensor in ``cascade_order``, each with its own H and
          K at the estimate the previous one left;
-    3. the noise set in force is chosen by which sensors gave readings (``noise_conditions``).
+    3. the noise set in force is chosen by which sensors gave readings (``noise_conditions``);
+    4. at each gyro power cycle the flight software commands (``gyro_power_cycle_s``) the bias
+       covariance is reset to its initial value: the on-off bias has been redrawn.
 
 On-board ephemeris: ASSUMPTION, the filter's reference field and sun direction are the
 simulator's own (IGRF on the propagated orbit, the solar ephemeris): the source's on-board
@@ -147,6 +149,10 @@ class EkfConfig(ConfigModel):
     estimate_gyro_bias: bool = Field(True, description="three gyro-bias states (a documented extension of [omega; q])")
     inertia_kg_m2: tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]] | None = Field(
         None, description="the flight software's inertia belief; absent: the spacecraft's")
+    gyro_power_cycle_s: float | None = Field(
+        None, gt=0, description="period of the gyro power cycles the flight software commands (the gyros' "
+                                "on_off_hold_s): at each, the filter resets its gyro-bias covariance to the initial "
+                                "one, since the on-off bias is redrawn; absent: the filter is not told")
     propagation_substeps: int = Field(4, ge=1, le=100, description="RK4 steps of the filter's model per control period")
     process_noise: ProcessNoiseSpec = ProcessNoiseSpec()
     measurement_sigma: MeasurementSigmaSpec = MeasurementSigmaSpec()
@@ -176,6 +182,7 @@ class EstimatorParams(NamedTuple):
     order: np.ndarray  # (4,) sensor codes in update order, -1 past the used ones (int64, shared)
     bias_on: bool
     n_steps: int  # RK4 steps per period
+    power_cycle_s: float  # gyro power-cycle period known to the flight software (inf: none)
     inertia_b: np.ndarray  # (N, 3, 3) belief
     inertia_inv_b: np.ndarray  # (N, 3, 3)
     rotor_inertia: np.ndarray  # (N, W)
@@ -240,6 +247,7 @@ def estimator_from_config(flight_software, sensors, plant_one, q_initial, n_memb
         order=np.array(codes + [-1] * (4 - len(codes)), dtype=np.int64),
         bias_on=bias_on,
         n_steps=int(cfg_ekf.propagation_substeps),
+        power_cycle_s=float(cfg_ekf.gyro_power_cycle_s or np.inf),
         inertia_b=batched(inertia, n),
         inertia_inv_b=batched(np.linalg.inv(inertia), n),
         rotor_inertia=batched(plant_one.rotor_inertia, n),
@@ -341,6 +349,11 @@ def estimate_into(params, b, k, period_s, x_truth, beta_true, z, ref_i, valid, u
         tau[:] = sp[0]
         propagate_into(x, P, period_s, params.n_steps, params.inertia_b[b], params.inertia_inv_b[b], h_w, u_prev,
                        tau, sp[1], sp[2], F, Phi, IKH, tmp, rk4)
+        if params.bias_on and math.floor(k * period_s / params.power_cycle_s) > math.floor((k - 1) * period_s / params.power_cycle_s):
+            for i in range(6, N_ERROR):  # the gyros were power-cycled: their bias is new
+                for j in range(N_ERROR):
+                    P[i, j] = params.p0[b, i, j]
+                    P[j, i] = params.p0[b, j, i]
     pattern = _pattern(params, valid)
     sm = params.sigma_meas[b, params.condition_of_pattern[pattern]]
     innovation = record.innovation[b, k]

@@ -38,18 +38,21 @@ class MomentumLawParams(NamedTuple):
     law: int
     dumping_gain: float  # k, 1/s
     bdot_gain: float  # k_bdot, A m^2 s / T
+    detumble_gain: float  # k_bdot of the detumble mode (adcs.fsw.modes), A m^2 s / T
     rotor_inertia: np.ndarray  # (N, W) kg m^2 (the flight software's belief)
     wheel_axes_b: np.ndarray  # (N, W, 3)
     h_bias_b: np.ndarray  # (N, 3) N m s, the wheel momentum to hold
 
 
-def momentum_law_from_config(cfg, plant_one, bias_momentum_b, n_members: int) -> MomentumLawParams:
-    """From the validated ``flight_software.magnetorquer_law`` section (None: no law)."""
+def momentum_law_from_config(cfg, plant_one, bias_momentum_b, n_members: int, detumble_gain: float | None = None) -> MomentumLawParams:
+    """From the validated ``flight_software.magnetorquer_law`` section (None: no law) and the
+    detumble mode's B-dot gain (None: no detumble mode)."""
     law = LAW_NONE if cfg is None else LAWS[cfg.type]
     return MomentumLawParams(
         law=law,
         dumping_gain=0.0 if cfg is None else float(getattr(cfg, "gain_per_s", 0.0)),
         bdot_gain=0.0 if cfg is None else float(getattr(cfg, "gain_a_m2_s_per_t", 0.0)),
+        detumble_gain=0.0 if detumble_gain is None else float(detumble_gain),
         rotor_inertia=batched(plant_one.rotor_inertia, n_members),
         wheel_axes_b=batched(plant_one.wheel_axes_b, n_members),
         h_bias_b=batched(bias_momentum_b, n_members),
@@ -57,15 +60,18 @@ def momentum_law_from_config(cfg, plant_one, bias_momentum_b, n_members: int) ->
 
 
 @njit(cache=True)
-def momentum_law_into(params, b, t_s, b_b, b_valid, wheel_speed_meas, memory, m_cmd_b):
-    """The commanded dipole (3,) into m_cmd_b. ``memory`` (4,) keeps [t, b_b] of the last valid
-    field reading for B-dot (t = -inf before the first); no command without a valid field."""
+def momentum_law_into(params, detumbling, b, t_s, b_b, b_valid, wheel_speed_meas, memory, m_cmd_b):
+    """The commanded dipole (3,) into m_cmd_b: the scenario's law, or B-dot with the detumble
+    gain when ``detumbling``. ``memory`` (4,) keeps [t, b_b] of the last valid field reading for
+    B-dot (t = -inf before the first); no command without a valid field."""
     for r in range(3):
         m_cmd_b[r] = 0.0
-    if params.law == LAW_NONE or not b_valid:
+    law = LAW_BDOT if detumbling else params.law
+    bdot_gain = params.detumble_gain if detumbling else params.bdot_gain
+    if law == LAW_NONE or not b_valid:
         return
     b2 = b_b[0] * b_b[0] + b_b[1] * b_b[1] + b_b[2] * b_b[2]
-    if params.law == LAW_DUMPING:
+    if law == LAW_DUMPING:
         if b2 <= 0.0:
             return
         d0, d1, d2 = -params.h_bias_b[b, 0], -params.h_bias_b[b, 1], -params.h_bias_b[b, 2]
@@ -82,7 +88,7 @@ def momentum_law_into(params, b, t_s, b_b, b_valid, wheel_speed_meas, memory, m_
         dt = t_s - memory[0]
         if np.isfinite(memory[0]) and dt > 0.0:
             for r in range(3):
-                m_cmd_b[r] = -params.bdot_gain * (b_b[r] - memory[1 + r]) / dt
+                m_cmd_b[r] = -bdot_gain * (b_b[r] - memory[1 + r]) / dt
         memory[0] = t_s
         for r in range(3):
             memory[1 + r] = b_b[r]
