@@ -12,13 +12,12 @@ before timing (see bench_environment.py). Then a batch of every-stage members.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from adcs.config.build import build
 from adcs.run import load_scenario
 from adcs.simulation import fly
-from timing import best_of  # benchmarks/timing.py (the script's own directory is on sys.path)
+from timing import batch_arguments, best_of  # benchmarks/timing.py (the script's own directory is on sys.path)
 
 ROOT = Path(__file__).resolve().parents[1]
 PATH = ROOT / "scenarios" / "canx45_disturbed_orbit.yaml"
@@ -31,15 +30,13 @@ def variant(scenario, sensors: dict, dumping: bool):
     craft["magnetorquers"] = {"max_dipole_a_m2": 0.2} if dumping else None
     fsw = scenario.flight_software.model_dump()
     fsw["magnetorquer_law"] = {"type": "dumping", "gain_per_s": 0.002} if dumping else None
+    fsw["estimator"] = "truth"  # the sensor stages alone (bench_flight_software.py times the EKF)
     data = scenario.model_dump() | {"spacecraft": craft, "flight_software": fsw}
     return type(scenario).model_validate(data)
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--batch", type=int, default=200)
-    parser.add_argument("--repeat", type=int, default=3)
-    args = parser.parse_args()
+    args = batch_arguments(__doc__)
     base = load_scenario(PATH)
     duration = base.simulation.duration_s
     cases = {"no sensors": ({}, False)}

@@ -6,7 +6,7 @@ name: canx45_disturbed_orbit
 description: >
   One orbit (5,800 s) of CanX-2's orbit (2024 TLE) with gravity-gradient, aerodynamic, solar
   radiation pressure and residual-dipole torques computed from the actual attitude; a 90 deg
-  slew of the thruster axis at t = 600 s; PD controller, truth estimator; the Sinclair wheel
+  slew of the thruster axis at t = 600 s; PD controller on the GNB EKF's estimate; the Sinclair wheel
   model, gyros, magnetometer, sun sensors with albedo, magnetorquers dumping wheel momentum.
 
 spacecraft:
@@ -35,8 +35,8 @@ spacecraft:
     - {<<: *wheel, axis_b: [0, 0, 1]}
   # Sensors of the GNB bus at their reference defaults (reference section 4; each figure the
   # reference does not give is an ASSUMPTION stated in adcs/sensors/*.py). CanX-4&5 carries
-  # gyros, no star tracker. With `estimator: truth` the flight software does not use them yet,
-  # except the magnetometer and the wheel tachometers for the dumping law below.
+  # gyros, no star tracker. The EKF below reads them; the dumping law reads the magnetometer
+  # and the wheel tachometers.
   sensors:
     gyro: {}
     magnetometer: {}
@@ -56,7 +56,19 @@ initial:
 
 flight_software:
   control_period_s: 1.0   # the GNB flight software runs at 1 Hz (reference section 2)
-  estimator: truth        # the EKF comes with the flight-software issue
+  # The GNB EKF (reference section 8) on the gyros, magnetometer and sun sensors, cascaded in
+  # the reference's measurement order [b; s; w], with gyro-bias states; its noise figures are
+  # the defaults of adcs/fsw/estimator.py (each an ASSUMPTION stated there). In eclipse the sun
+  # sensors drop out and the filter leans on the magnetometer and the gyros.
+  estimator:
+    type: ekf
+    update: cascaded
+    # The gyros' on-off bias is redrawn at every power cycle (the gyro model's on_off_hold_s,
+    # 3000 s: once per orbit, reference section 4). The flight software commands the cycles, so
+    # the filter is told and resets its bias covariance. Untold, a redraw in eclipse (here at
+    # t = 3000 s) is observable only across the field: the error along b grew to 11 deg and the
+    # orbit's determination RMS to 4.3 deg (sunlit 0.16 deg); told, 0.20 deg (eclipse 0.28 deg).
+    gyro_power_cycle_s: 3000
   # ASSUMPTION: gain 0.002 1/s (the momentum error perpendicular to the field decays in about
   # 8 min); the reference gives the dumping duty, not a gain. Holds the wheels near 25 rad/s:
   # without it the 90 deg slew leaves the x wheel near 0 rad/s, in its drop-out band.

@@ -82,6 +82,35 @@ def test_run_too_short_to_decide_is_untested_and_a_long_unsettled_run_fails():
     assert long.verdict == "fail" and long.value == 99.0 and "lower bound" in long.note
 
 
+def _decays(t0_s, n, tau=5.0):
+    """exp(-(t - t0) / tau) from each start, restarted at every start."""
+    t = np.arange(n, dtype=float)
+    x = np.zeros(n)
+    for start, end in zip(t0_s, list(t0_s[1:]) + [n]):
+        x[start:end] = np.exp(-(t[start:end] - start) / tau)
+    return x
+
+
+def test_a_window_ends_before_the_next_command_change_of_any_kind():
+    """Settling is judged up to the sample before the next step of the signal: a target change
+    at 0 settles (5 ln 50 = 19.6 s -> 20 s) before an adjustment at 40 s, which is not a trigger
+    and does not count as leaving the band; the next change at 80 s is judged on its own."""
+    x = _decays([0, 40, 80], 200)
+    events = [Event("target_change", 0.0, {"err": 1.0}), Event("target_adjustment", 40.0, {"err": 1.0}),
+              Event("target_change", 80.0, {"err": 1.0})]
+    v = evaluate(_settling(50.0), _signals(x, events))
+    assert v.verdict == "pass" and v.value == 20.0 and v.evidence["windows"][0] == (0.0, 40.0 - 1e-6)
+
+
+def test_a_change_cut_short_by_the_run_end_is_left_out_not_untested():
+    x = _decays([0, 100], 110)  # the second change has 10 s, not enough to settle or fail
+    events = [Event("target_change", 0.0, {"err": 1.0}), Event("target_change", 100.0, {"err": 1.0})]
+    v = evaluate(_settling(50.0), _signals(x, events))
+    assert v.verdict == "pass" and v.value == 20.0 and "1 of 2" in v.note
+    only_cut = evaluate(_settling(50.0), _signals(x, events[1:]))
+    assert only_cut.verdict == "untested"
+
+
 def test_non_finite_signal_is_error():
     x = np.zeros(100)
     x[50] = np.nan

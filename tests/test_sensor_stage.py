@@ -129,9 +129,16 @@ def test_a_sensor_needs_an_orbit_and_a_law_needs_its_hardware(scenario_variant, 
     assert "flight_software.magnetorquer_law: needs spacecraft.magnetorquers" in capsys.readouterr().err
 
 
-def test_the_bundled_orbit_run_writes_a_sensor_plot(root, tmp_path):
+def test_the_bundled_orbit_run_writes_its_sensor_estimation_plots_and_findings(root, tmp_path):
+    import json
+
     from verify.cli import main
 
     out = tmp_path / "out"
     assert main([str(root / "scenarios" / ORBIT), "--out", str(out)]) == 0
-    assert (out / "canx45_disturbed_orbit" / "sensors.png").stat().st_size > 50_000
+    run = out / "canx45_disturbed_orbit"
+    assert (run / "sensors.png").stat().st_size > 50_000
+    assert (run / "estimation.png").stat().st_size > 50_000  # the EKF flies: its plot is there
+    assert "determination error: RMS" in (run / "findings.txt").read_text()
+    found = json.loads((out / "results.json").read_text())["runs"][0]["findings"]
+    assert 0 < found["determination"]["rms_rad"] < np.radians(1.0)  # AC.07's 1 deg, on this orbit

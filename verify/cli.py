@@ -26,9 +26,10 @@ from adcs.config.scenario_schema import Scenario
 from adcs.run import run_scenario
 from verify.evaluate import evaluate
 from verify.output import OutputDirError, check_output_dir, write_bytes, write_with
+from verify.report.findings import findings, findings_text
 from verify.report.junit import junit_document
 from verify.report.matrix import matrix_text
-from verify.report.plots import plot_environment, plot_requirement, plot_sensors
+from verify.report.plots import plot_environment, plot_estimation, plot_requirement, plot_sensors
 from verify.report.results import dumps, results_document
 from verify.requirements import RequirementFile
 
@@ -103,6 +104,7 @@ def execute(plans: list[Plan], out: Path | None, log) -> list[dict]:
             "seed": signals.provenance["seed"],
             "spacecraft": plan.scenario.spacecraft.name,
             "verdicts": verdicts,
+            "findings": findings(signals),
         }
         runs.append(run)
         if out is not None:
@@ -110,6 +112,7 @@ def execute(plans: list[Plan], out: Path | None, log) -> list[dict]:
             write_with(run_dir / "signals.npz", signals.save)
             if built.design is not None:
                 write_bytes(run_dir / "controller_design.txt", built.design.summary().encode() + b"\n")
+            write_bytes(run_dir / "findings.txt", findings_text(run["findings"]).encode() + b"\n")
             for v in verdicts:
                 safe_id = "".join(c if c.isalnum() or c in "._-" else "_" for c in v.id)
                 write_with(
@@ -120,7 +123,9 @@ def execute(plans: list[Plan], out: Path | None, log) -> list[dict]:
                     run_dir / "environment.png", lambda p: plot_environment(signals, p, scenario_name=plan.scenario.name)
                 )
             write_with(run_dir / "sensors.png", lambda p: plot_sensors(signals, p, scenario_name=plan.scenario.name))
-            log(f"  wrote {run_dir}/ (signals.npz, {len(verdicts)} requirement plot(s), sensors.png)")
+            if plan.scenario.flight_software.estimator != "truth":
+                write_with(run_dir / "estimation.png", lambda p: plot_estimation(signals, p, scenario_name=plan.scenario.name))
+            log(f"  wrote {run_dir}/ (signals.npz, findings.txt, {len(verdicts)} requirement plot(s), sensors.png)")
     return runs
 
 

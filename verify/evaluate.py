@@ -57,23 +57,43 @@ def _settling(req: SettlingTime, signals: Signals, t_s, values, verdict) -> Verd
     events = [e for e in signals.events_of(req.trigger) if req.signal in e.steps]
     if not events:
         return verdict(UNTESTED, note=f"no {req.trigger} event with a step in {req.signal!r} occurred in the run")
-    worst, windows, bands, settled_all = None, [], [], True
+    worst, windows, bands, settled_all, unjudged = None, [], [], True, []
     limit_s = to_si(req.limit.value, req.limit.unit)
-    for i, event in enumerate(events):
-        t_end = events[i + 1].time_s if i + 1 < len(events) else float(t_s[-1])
+    # a window ends where the signal's command next changes (the next event of any kind with a
+    # step in it, e.g. a target adjustment before the next target change), or at the run's end
+    changes = sorted(e.time_s for e in signals.events if req.signal in e.steps)
+    for event in events:
+        # (a window that ends at a change ends just before it: that sample already has the new command)
+        t_end = next((t - 1e-6 for t in changes if t > event.time_s + 1e-9), float(t_s[-1]))
         band = req.band_fraction * event.steps[req.signal]
         result = metrics.settling_time(t_s, values, event.time_s, t_end, band)
         windows.append((event.time_s, t_end))
         bands.append(band)
+        if not result.settled and result.time_s < limit_s:
+            # neither settled nor past the limit when the window closed (the run ended, or the
+            # command changed): this event cannot be judged either way
+            unjudged.append(event.time_s)
+            continue
         if not result.settled:
-            if result.time_s < limit_s:
-                return verdict(
-                    UNTESTED,
-                    note=f"run ends {result.time_s:.1f} s after the {req.trigger} at {event.time_s} s, before the signal settled or the limit elapsed",
-                    evidence={"windows": windows, "bands": bands},
-                )
             settled_all = False
         worst = result.time_s if worst is None else max(worst, result.time_s)
-    note = "" if settled_all else "not settled within the observed window: the value is a lower bound"
     evidence = {"windows": windows, "bands": bands, "settled": settled_all}
+    if worst is None:
+        return verdict(
+            UNTESTED,
+            note=f"no {req.trigger} could be judged: each window closed (the run ended or the command changed) "
+                 f"before the signal settled or {req.limit.value:g} {req.limit.unit} elapsed (at {_times(unjudged)} s)",
+            evidence=evidence,
+        )
+    notes = [] if settled_all else ["not settled within the observed window: the value is a lower bound"]
+    if unjudged:
+        notes.append(f"{len(unjudged)} of {len(events)} {req.trigger} events not judged: their window closed before "
+                     f"the signal settled or the limit elapsed (at {_times(unjudged)} s)")
+    note = "; ".join(notes)
     return verdict("measured", worst, note=note, evidence=evidence, lower_bound=not settled_all)
+
+
+def _times(times: list[float]) -> str:
+    """The first few times of a list, for a note."""
+    shown = ", ".join(f"{t:g}" for t in times[:5])
+    return shown + (f", ... ({len(times)} in all)" if len(times) > 5 else "")

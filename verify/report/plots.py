@@ -213,3 +213,53 @@ def plot_sensors(signals: Signals, path: Path, *, scenario_name: str, member: in
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
+
+
+def plot_estimation(signals: Signals, path: Path, *, scenario_name: str, member: int = 0) -> Path:
+    """The EKF against the truth: attitude error per body axis with the filter's 3-sigma bounds,
+    the gyro-bias error with its bounds, NEES against its chi-square 99 % band, and the sensors
+    the filter used; eclipses shaded."""
+    from scipy import stats
+
+    t = signals.t_s
+    err_b = np.degrees(signals["determination_error_b"][member])
+    sigma = np.degrees(np.sqrt(signals["covariance_diag"][member]))
+    bias_err = np.degrees(signals["gyro_bias_b"][member] - signals["gyro_bias_est"][member]) if "gyro_bias_b" in signals else None
+    nees = signals["nees"][member]
+    n_states = 9 if np.any(sigma[:, 6:] > 0) else 6
+    fig, axes = plt.subplots(4, 1, figsize=(11, 10), sharex=True, layout="constrained")
+    for j, colour in enumerate(("tab:blue", "tab:orange", "tab:green")):
+        axes[0].plot(t, err_b[:, j], lw=0.8, color=colour, label=f"{'xyz'[j]} error")
+        axes[0].fill_between(t, -3 * sigma[:, 3 + j], 3 * sigma[:, 3 + j], color=colour, alpha=0.12, lw=0)
+    axes[0].plot(t, np.degrees(signals["determination_error"][member]), lw=1.0, color="k", label="angle")
+    axes[0].set_ylabel("[deg]")
+    axes[0].set_title("determination error (true minus estimated attitude, body axes) and 3-sigma of the filter", fontsize=9)
+    if bias_err is not None:
+        for j, colour in enumerate(("tab:blue", "tab:orange", "tab:green")):
+            axes[1].plot(t, bias_err[:, j], lw=0.8, color=colour, label=f"{'xyz'[j]}")
+            axes[1].fill_between(t, -3 * sigma[:, 6 + j], 3 * sigma[:, 6 + j], color=colour, alpha=0.12, lw=0)
+    axes[1].set_ylabel("[deg/s]")
+    axes[1].set_title("gyro-bias error and 3-sigma", fontsize=9)
+    lo, hi = stats.chi2.ppf([0.005, 0.995], n_states)
+    axes[2].semilogy(t, np.maximum(nees, 1e-3), ".", ms=1.5, color="tab:blue", label="NEES")
+    axes[2].axhspan(lo, hi, color="tab:green", alpha=0.12, label=f"chi-square {n_states} dof, 99 %")
+    axes[2].set_title("normalised estimation error squared", fontsize=9)
+    used = signals["sensors_used"][member].astype(int)
+    for bit, name in enumerate(("gyro", "magnetometer", "sun sensors", "star tracker")):
+        on = (used >> bit) & 1
+        if on.any():
+            axes[3].plot(t[on == 1], np.full(int(on.sum()), bit), "|", ms=6, label=name)
+    axes[3].set_yticks(range(4), ["gyro", "magnetometer", "sun sensors", "star tracker"])
+    axes[3].set_title("sensors the filter used", fontsize=9)
+    for ax in axes:
+        if "sunlit_fraction" in signals:
+            _shade_eclipses(ax, t, signals["sunlit_fraction"][0], label=False)
+        ax.grid(True, alpha=0.3)
+        if ax is not axes[3]:
+            ax.legend(fontsize=7, ncol=5, loc="upper right")
+    axes[-1].set_xlabel("time [s]")
+    axes[-1].set_xlim(t[0], t[-1])
+    fig.suptitle(f"{scenario_name}: attitude determination (member {member})", fontsize=10)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

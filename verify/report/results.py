@@ -2,7 +2,8 @@
 
 {"tool": {"name", "version"},
  "runs": [{"scenario", "scenario_sha256", "seed", "spacecraft",
-           "requirements": [{"id", "verdict", "value", "limit", "unit", "margin", ...}]}]}
+           "requirements": [{"id", "verdict", "value", "limit", "unit", "margin", ...}],
+           "findings": {"determination", "target", "slews", "firings"} (verify.report.findings)}]}
 """
 
 from __future__ import annotations
@@ -13,6 +14,15 @@ import math
 
 def _finite(x):
     return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
+
+
+def _finite_tree(x):
+    """``x`` with every non-finite float replaced by None (JSON has no NaN)."""
+    if isinstance(x, dict):
+        return {k: _finite_tree(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_finite_tree(v) for v in x]
+    return _finite(x)
 
 
 def results_document(version: str, runs: list[dict]) -> dict:
@@ -28,6 +38,7 @@ def results_document(version: str, runs: list[dict]) -> dict:
                 "requirements": [
                     {k: _finite(v) for k, v in verdict.to_dict().items()} for verdict in r["verdicts"]
                 ],
+                "findings": _finite_tree(r.get("findings", {})),
             }
             for r in runs
         ],
