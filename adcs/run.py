@@ -12,7 +12,9 @@ from adcs.attitude import principal_angle, quat_to_matrix
 from adcs.config.build import BuiltScenario, build
 from adcs.config.loader import load_model
 from adcs.config.scenario_schema import Scenario
+from adcs.fsw.guidance import LAW_THRUST_MODIFIED, LAW_THRUST_ORIGINAL
 from adcs.fsw.modes import MODE_ACTIVE, MODE_NAMES
+from adcs.fsw.thrust_guidance import thrust_in_force
 from adcs.signals import Channel, Event, Signals, pointing_error, target_change_events
 from adcs.simulation import STAGE_CHANNELS, FlightRecord, fly
 
@@ -98,6 +100,9 @@ def record_to_signals(built: BuiltScenario, record: FlightRecord, provenance: di
     )
     firings = built.guidance.firings
     events += [Event("thruster_firing", float(t)) for t in firings.times_s if 0.0 <= t <= built.t_s[-1]]
+    if inp.targets.law in (LAW_THRUST_ORIGINAL, LAW_THRUST_MODIFIED):
+        ch["thrust_cmd_i"] = Channel(thrust_in_force(built.t_s, inp.targets.times, inp.targets.thrust_i), "1", "inertial (TEME)",
+                                     "commanded thrust direction in force (NaN before the first); the thruster axis is body +X")
     events += mode_events(built.t_s, inp.modes)
     if env is not None:
         for start, end in env.eclipse_windows():

@@ -94,6 +94,26 @@ CASES = {
         ORBIT, "tle_name: CANX-2 (2024",
         "elements: {epoch_utc: 2026-01-01, altitude_km: 150, eccentricity: 0.001, inclination_deg: 98, raan_deg: 0, arg_perigee_deg: 0, mean_anomaly_deg: 0, bstar: 0.01}",
         "environment.orbit.elements", "SGP4 error 6", None),
+    "EKF without an attitude sensor": (
+        ORBIT, "    magnetometer: {}\n    sun_sensors: {}\n", "", "flight_software.estimator", "needs an attitude sensor", "estimator:"),
+    "cascade naming a sensor not fitted": (
+        ORBIT, "    update: cascaded\n", "    update: cascaded\n    cascade_order: [gyro, star_tracker]\n",
+        "flight_software.estimator.cascade_order[1]", "'star_tracker' is not fitted", "cascade_order"),
+    "nan EKF sigma": (
+        ORBIT, "    update: cascaded\n", "    update: cascaded\n    measurement_sigma: {magnetometer_deg: .nan}\n",
+        "flight_software.estimator.measurement_sigma.magnetometer_deg", "finite", "measurement_sigma"),
+    "detumble without its gain": (
+        ORBIT, "  magnetorquer_law: {type: dumping, gain_per_s: 0.002}\n",
+        "  magnetorquer_law: {type: dumping, gain_per_s: 0.002}\n  modes: [{time_s: 0, mode: detumble}]\n",
+        "flight_software.modes[0].mode", "detumble_gain_a_m2_s_per_t", "modes"),
+    "thrust law beside quaternion targets": (
+        ORBIT, "  magnetorquer_law: {type: dumping, gain_per_s: 0.002}\n",
+        "  magnetorquer_law: {type: dumping, gain_per_s: 0.002}\n  target_law: {type: thrust_vector, generator: {phase: pco}}\n",
+        "flight_software.target_law", "replaces the quaternion 'targets'", "target_law"),
+    "unknown guidance phase": (
+        ORBIT, "  magnetorquer_law: {type: dumping, gain_per_s: 0.002}\n",
+        "  magnetorquer_law: {type: dumping, gain_per_s: 0.002}\n  target_law: {type: thrust_vector, generator: {phase: cruise}}\n",
+        "flight_software.target_law.generator.phase", "pco", "target_law"),
     "nan requirement limit": (REQS, "limit: {value: 50, unit: s}", "limit: {value: .nan, unit: s}", "requirements[0].limit.value", "finite", None),
     "-inf requirement limit": (REQS, "limit: {value: 50, unit: s}", "limit: {value: -.inf, unit: s}", "requirements[0].limit.value", "finite", None),
     "negative settling limit": (REQS, "limit: {value: 50, unit: s}", "limit: {value: -5, unit: s}", "requirements[0].limit.value", "must be positive", None),

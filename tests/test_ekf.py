@@ -179,3 +179,27 @@ def test_singular_innovation_covariance_changes_nothing(bad):
     before = x.copy()
     assert not kalman_update_into(x, P, r, H, R_diag, 3, S, PHt, K, IKH, tmp, q_tmp)
     np.testing.assert_array_equal(x, before)
+
+
+def test_noise_conditions_are_chosen_by_the_sensors_without_a_reading():
+    """The first condition whose sensors are all silent applies; its sigmas replace the base ones
+    they name, the others are kept."""
+    from adcs.config.units import DEG
+    from adcs.fsw.estimator import EkfConfig, _noise_sets
+
+    cfg = EkfConfig.model_validate({
+        "type": "ekf", "measurement_sigma": {"magnetometer_deg": 1.0},
+        "noise_conditions": [
+            {"sensors_off": ["sun_sensors", "star_tracker"], "measurement_sigma": {"magnetometer_deg": 0.5}},
+            {"sensors_off": ["sun_sensors"], "process_noise": {"torque_mn_m": 0.2}},
+        ],
+    })
+    lookup, meas, proc = _noise_sets(cfg)
+    GYRO, MAG, SUN, ST = 1, 2, 4, 8
+    assert lookup[GYRO | MAG | SUN | ST] == 0  # everything on: the base set
+    assert lookup[GYRO | MAG] == 1  # sun and star tracker silent: the first condition
+    assert lookup[GYRO | MAG | ST] == 2  # only the sun silent: the second
+    assert lookup[GYRO | MAG | SUN] == 0
+    np.testing.assert_allclose(meas[1], [0.007 * DEG, 0.5 * DEG, 0.2 * DEG, meas[0][3]])
+    np.testing.assert_array_equal(meas[2], meas[0])
+    assert proc[2][0] == pytest.approx(0.2e-3) and proc[1][0] == proc[0][0]

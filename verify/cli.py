@@ -31,6 +31,7 @@ from verify.report.junit import junit_document
 from verify.report.matrix import matrix_text
 from verify.report.plots import plot_environment, plot_estimation, plot_requirement, plot_sensors
 from verify.report.results import dumps, results_document
+from verify.report.thrust_events import thrust_events_csv
 from verify.requirements import RequirementFile
 
 EXIT_PASS, EXIT_NOT_ALL_PASS, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
@@ -113,6 +114,8 @@ def execute(plans: list[Plan], out: Path | None, log) -> list[dict]:
             if built.design is not None:
                 write_bytes(run_dir / "controller_design.txt", built.design.summary().encode() + b"\n")
             write_bytes(run_dir / "findings.txt", findings_text(run["findings"]).encode() + b"\n")
+            if built.guidance.firings.times_s.size:
+                write_bytes(run_dir / "thrust_events.csv", thrust_events_csv(built, signals).encode())
             for v in verdicts:
                 safe_id = "".join(c if c.isalnum() or c in "._-" else "_" for c in v.id)
                 write_with(

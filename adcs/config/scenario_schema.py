@@ -13,7 +13,7 @@ import math
 from typing import Annotated, Literal, Union
 
 import numpy as np
-from pydantic import Field, field_validator, model_validator
+from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 
 from adcs.attitude import quat_from_axis_angle
 from adcs.config.budget import MAX_SUBSTEPS_PER_FRAME, estimate_run_bytes, human_bytes, memory_budget_bytes
@@ -301,9 +301,19 @@ class BdotLawSpec(Strict):
 MomentumLawSpec = Annotated[Union[DumpingLawSpec, BdotLawSpec], Field(discriminator="type")]
 
 
+def _estimator_kind(value) -> str:
+    """A name (``truth``) or a mapping (the EKF's section): errors then name the right one."""
+    return "truth" if isinstance(value, str) else "ekf"
+
+
+EstimatorSpec = Annotated[
+    Union[Annotated[Literal["truth"], Tag("truth")], Annotated[EkfConfig, Tag("ekf")]], Discriminator(_estimator_kind)
+]
+
+
 class FlightSoftwareSpec(Strict):
     control_period_s: float = Field(1.0, gt=0)
-    estimator: Literal["truth"] | EkfConfig = Field(
+    estimator: EstimatorSpec = Field(
         "truth", description="truth: the flight software sees the true state; {type: ekf, ...}: the GNB EKF on the sensors")
     controller: ControllerSpec
     magnetorquer_law: MomentumLawSpec | None = Field(None, description="what the magnetorquers do in active mode; absent: nothing")

@@ -84,7 +84,7 @@ from adcs.noise import uniform
 __all__ = [
     "STREAM", "PHASES", "PHASE_PRESETS", "ThrustGuidanceConfig", "GeneratorSettings", "ThrustSchedule",
     "ThrusterFirings", "ThrustEvent", "generate", "thrust_guidance_from_config", "add_firings", "thrust_events",
-    "body_x_inertial", "shift_location_deg",
+    "body_x_inertial", "shift_location_deg", "thrust_in_force",
 ]
 
 STREAM = 6001  # noise stream of the formation-flying target generator (adcs.noise)
@@ -437,6 +437,13 @@ def add_firings(times_s, torque_b_n_m, firings: ThrusterFirings) -> tuple[np.nda
     burning = (starts[None, :] <= grid[:, None] + 1e-9) & (grid[:, None] + 1e-9 < ends[None, :])  # (G, F)
     merged = merged + np.einsum("gf,nfk->ngk", burning.astype(float), firings.torque_b_n_m)
     return shared(grid), np.array(merged, order="C")
+
+
+def thrust_in_force(t_s, thrust_times_s, thrust_i) -> np.ndarray:
+    """(N, T, 3) the commanded thrust vector in force at each time of t_s (NaN before the first row)."""
+    rows = _in_force(np.asarray(thrust_times_s, dtype=np.float64), np.asarray(t_s, dtype=np.float64))
+    thrust_i = np.asarray(thrust_i, dtype=np.float64)
+    return np.where((rows >= 0)[None, :, None], thrust_i[:, np.maximum(rows, 0)], np.nan)
 
 
 def thrust_events(t_s, firings: ThrusterFirings, thrust_times_s, thrust_i, q_bi) -> list[list[ThrustEvent]]:

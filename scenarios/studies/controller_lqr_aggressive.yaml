@@ -1,0 +1,69 @@
+# Controller comparison study (flight-software issue; GNB ADCS reference section 7): the same
+# six 30-90 deg slews on the non-linear plant (Sinclair wheels at their reference defaults,
+# 25 rad/s bias, truth estimator to isolate the controller) with the LQR design at unscaled weights. Compare
+# findings.txt (settling and overshoot per slew) and controller_design.txt across
+# controller_pd.yaml, controller_lqr.yaml and controller_butterworth.yaml.
+name: controller_lqr_aggressive
+description: Six 30-90 deg slews, LQR with unscaled weights (aggressive poles), truth estimator, free space.
+
+spacecraft:
+  name: CanX-4&5
+  mass_kg: 6.5          # ASSUMPTION: the source says "under 7 kg" for the GNB bus
+  # ASSUMPTION: the source gives no inertia. A 7 kg, 20 cm uniform cube has ~0.047 kg m^2 per
+  # axis (reference section 1); the diagonal is spread +-10 % and products of inertia of
+  # 1-3 % added for a non-uniform bus, so that no body axis is principal. Rotors included.
+  inertia_kg_m2:
+    - [0.0470, 0.0012, -0.0008]
+    - [0.0012, 0.0520, 0.0015]
+    - [-0.0008, 0.0015, 0.0430]
+  wheels:               # three orthogonal wheels (reference section 5)
+    - &wheel
+      axis_b: [1, 0, 0]
+      rotor_inertia_kg_m2: 5.16e-5      # reference section 5
+      # ASSUMPTION: the source gives no maximum torque or speed. 2 mN m and 6000 rpm
+      # (5.16e-5 kg m^2 x 628 rad/s = 32 mN m s) are typical of a 30 mN m s nanosatellite wheel.
+      max_torque_mn_m: 2.0
+      max_speed_rpm: 6000
+      bias_speed_rad_s: 25.0            # CanX-4&5 bias (reference sections 1 and 7)
+      # ASSUMPTION: the source gives the coast-down method, not B; 1e-7 N m s/rad gives a
+      # coast-down time constant J/B of 516 s.
+      viscous_damping_n_m_s: 1.0e-7
+    - {<<: *wheel, axis_b: [0, 1, 0]}
+    - {<<: *wheel, axis_b: [0, 0, 1]}
+
+body_axes:
+  thruster: [1, 0, 0]     # +X face carries the thrusters (reference section 1)
+  gps_antenna: [0, 1, 0]  # +Y face carries the GPS antenna
+
+initial:
+  attitude: {quaternion: [0, 0, 0, 1]}
+  rate_deg_s: [0, 0, 0]
+  wheel_speed_rad_s: bias
+
+flight_software:
+  control_period_s: 1.0
+  estimator: truth
+  controller:
+    type: lqr             # discrete LQR, R = 1, Q: attitude weights 10x the rate weights, nudged 1 % apart
+    # The unscaled weights (rate weight 1, R = 1 in SI): the source's "aggressive poles" (|z| <=
+    # 0.21 here, Ts ~ 3 s on the linear model). controller_lqr.yaml scales the weight to 1e-6.
+    rate_weight: 1.0
+    attitude_to_rate_ratio: 10.0
+    weight_nudge: 0.01
+
+targets:                  # six slews of 30-90 deg about changing axes, 120 s apart
+  - {time_s: 10.0, attitude: {axis: [0, 0.6, 0.8], angle_deg: 30}}
+  - {time_s: 130.0, attitude: {axis: [0, 0.6, 0.8], angle_deg: 90}}
+  - {time_s: 250.0, attitude: {axis: [1, 0, 0], angle_deg: 45}}
+  - {time_s: 370.0, attitude: {axis: [0.577, 0.577, 0.577], angle_deg: -60}}
+  - {time_s: 490.0, attitude: {axis: [0, 0, 1], angle_deg: 0}}
+  - {time_s: 610.0, attitude: {axis: [0.6, -0.8, 0], angle_deg: 90}}
+
+simulation:
+  duration_s: 760
+  step_s: 0.1
+  seed: 1
+
+requirements:
+  - file: ../../requirements/canx45.yaml
+    ids: [AC.16]
