@@ -134,3 +134,15 @@ def test_momentum_is_conserved_with_the_full_wheel_model_on(root, scenario_varia
     speeds = signals["wheel_speed"][0]
     assert np.any(np.abs(speeds) < 10.0)  # the drop-out band was crossed
     assert np.abs(h_i - h_i[0]).max() < 1e-9 * np.linalg.norm(h_i[0])
+
+
+@pytest.mark.parametrize("zeta", [0.3, 0.7, 0.999, 1.0, 1.5])
+def test_closed_form_step_response_matches_scipy(zeta):
+    """The torque loop's closed-form step response against scipy.signal.step of the same system."""
+    from scipy import signal
+
+    from adcs.actuators.reaction_wheel import unit_step_response
+
+    t = np.linspace(0.0, 30.0, 3001)
+    _, y = signal.step(([1.0], [1.0, 2.0 * zeta, 1.0]), T=t)
+    np.testing.assert_allclose(unit_step_response(zeta, t), y, atol=1e-9)

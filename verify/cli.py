@@ -29,7 +29,6 @@ from verify.output import OutputDirError, check_output_dir, write_bytes, write_w
 from verify.report.findings import findings, findings_text
 from verify.report.junit import junit_document
 from verify.report.matrix import matrix_text
-from verify.report.plots import plot_environment, plot_estimation, plot_requirement, plot_sensors
 from verify.report.results import dumps, results_document
 from verify.report.thrust_events import thrust_events_csv
 from verify.requirements import RequirementFile
@@ -109,6 +108,9 @@ def execute(plans: list[Plan], out: Path | None, log) -> list[dict]:
         }
         runs.append(run)
         if out is not None:
+            # matplotlib costs 0.3 s to import: only a run that writes plots pays it
+            from verify.report.plots import plot_environment, plot_estimation, plot_requirement, plot_sensors
+
             run_dir = out / dir_name
             write_with(run_dir / "signals.npz", signals.save)
             if built.design is not None:

@@ -30,7 +30,6 @@ import warnings
 from datetime import datetime
 
 import numpy as np
-import ppigrf
 
 from .frames import _as_utc_naive, ecef_to_geocentric, ecef_to_teme, teme_to_ecef
 
@@ -58,6 +57,8 @@ def igrf_ecef_t(r_e_m, date: datetime) -> np.ndarray:
 
     ppigrf calls of CHUNK_POINTS points, coefficients interpolated at ``date`` (UTC).
     """
+    import ppigrf  # here, not at module import: it brings pandas (0.2 s), and runs without an orbit need neither
+
     date = _as_utc_naive(date)
     if not IGRF_VALID_FROM <= date <= IGRF_VALID_TO:
         raise ValueError(f"date={date.isoformat()}: IGRF-14 is defined from {IGRF_VALID_FROM.date()} "

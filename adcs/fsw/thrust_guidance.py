@@ -73,8 +73,6 @@ from typing import Literal, NamedTuple
 import numpy as np
 from numba import njit
 from pydantic import Field, field_validator, model_validator
-from scipy.optimize import brentq
-from scipy.stats import truncnorm
 
 from adcs.batching import batched, shared
 from adcs.config.loader import ConfigModel, FieldError
@@ -305,6 +303,9 @@ def _uniforms(keys: np.ndarray, counters) -> np.ndarray:
 def shift_location_deg(mean_deg: float, std_deg: float, min_deg: float, max_deg: float) -> float:
     """Location of the normal (scale std_deg) whose truncation to [min_deg, max_deg] has mean
     mean_deg (min_deg < mean_deg < max_deg)."""
+    from scipy.optimize import brentq  # here: scipy.stats and optimize cost 0.5 s to import, needed only with guidance
+    from scipy.stats import truncnorm
+
     if std_deg == 0.0:
         return mean_deg
 
@@ -318,6 +319,8 @@ def shift_location_deg(mean_deg: float, std_deg: float, min_deg: float, max_deg:
 
 def _shift_angles(s: GeneratorSettings, u: np.ndarray) -> np.ndarray:
     """theta (rad) from uniforms u by the inverse CDF of the truncated normal."""
+    from scipy.stats import truncnorm
+
     mean, std = s.shift_mean_rad / DEG, s.shift_std_rad / DEG
     lo, hi = s.shift_min_rad / DEG, s.shift_max_rad / DEG
     if std == 0.0:
