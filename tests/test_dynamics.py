@@ -32,7 +32,7 @@ from adcs.actuators.reaction_wheel import WheelDrive
 from adcs.dynamics import RigidBodyWheels, make_rigid_body_wheels
 from adcs.environment.stage import ExternalTorque, environment_arrays
 from adcs.fsw.control import CONTROLLER_OPEN_LOOP, ControllerParams
-from adcs.fsw.guidance import TargetSchedule
+from adcs.fsw.guidance import quaternion_schedule
 from adcs.simulation import Timing, fly
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -117,7 +117,7 @@ def make_inputs(
         x0=one(np.concatenate([omega0, _unit(q0), speeds0])),
         plant=RigidBodyWheels(*(one(a) for a in plant)),
         drive=ideal_drive(n_w, max_torque, max_speed, plant.viscous_damping, compensation),
-        targets=TargetSchedule(_arr([np.inf]), one(_unit(q0)[None])),
+        targets=quaternion_schedule(_arr([np.inf]), one(_unit(q0)[None])),
         controller=ControllerParams(
             kind=CONTROLLER_OPEN_LOOP, frame_s=float(frame_s), shortest_error=True, k_w=one(np.zeros((3, 3))), k_e=one(np.zeros((3, 3))),
             k_i=one(np.zeros((3, 3))), integral_limit_s=one(np.full(3, np.inf)), wheel_from_body=one(np.zeros((n_w, 3))),

@@ -40,7 +40,7 @@ from adcs.schedule import schedule_index, strictly_ascending
 
 __all__ = [
     "LAW_QUATERNION", "LAW_THRUST_ORIGINAL", "LAW_THRUST_MODIFIED", "LAW_LVLH", "LAW_NAMES",
-    "TargetParams", "TargetSchedule", "TargetRecord", "TARGET_CHANNELS", "ThrustVectorRow", "ThrustVectorLawConfig",
+    "TargetParams", "TargetRecord", "TARGET_CHANNELS", "ThrustVectorRow", "ThrustVectorLawConfig",
     "LvlhLawConfig", "TargetLawConfig", "GuidanceBuild", "quaternion_schedule", "targets_from_config",
     "target_law_from_config", "target_law_problems", "target_workspace", "target_into", "targets_along",
 ]
@@ -183,10 +183,6 @@ def quaternion_schedule(times, q_ti) -> TargetParams:
     q_ti = np.asarray(q_ti, dtype=np.float64)
     thrust, c_to = _placeholders(q_ti.shape[0])
     return TargetParams(LAW_QUATERNION, shared(times), np.array(q_ti, order="C"), thrust, c_to)
-
-
-#: the name the quaternion schedule had (adcs.simulation, tests/test_dynamics.py build it so)
-TargetSchedule = quaternion_schedule
 
 
 def targets_from_config(targets, q_initial, n_members: int) -> TargetParams:
