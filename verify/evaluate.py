@@ -76,8 +76,11 @@ def _settling(req: SettlingTime, signals: Signals, t_s, values, verdict) -> Verd
             continue
         if not result.settled:
             settled_all = False
-        worst = result.time_s if worst is None else max(worst, result.time_s)
+        if worst is None or result.time_s > worst:
+            worst, worst_window = result.time_s, len(windows) - 1
     evidence = {"windows": windows, "bands": bands, "settled": settled_all}
+    if worst is not None:
+        evidence["worst_window"] = worst_window
     if worst is None:
         return verdict(
             UNTESTED,

@@ -49,14 +49,23 @@ def plot_requirement(v: Verdict, signals: Signals, path: Path, *, scenario_name:
                 t_set = windows[0][0] + to_si(v.value, v.unit)
                 ax.axvline(t_set, color="tab:green", lw=1.0, label=f"settled at +{v.value:.4g} {v.unit}")
             if windows:
-                # frame the triggers: a little before the first, three limits after the last
-                t_lo = max(float(signals.t_s[0]), windows[0][0] - 0.3 * limit_s)
-                t_hi = min(windows[-1][1], windows[-1][0] + 3.0 * limit_s)
+                # frame the triggers: a little before the first, three limits after the last; with
+                # more than three, the worst one (a run of many slews is unreadable whole)
+                first, last = windows[0], windows[-1]
+                many = len(windows) > 3 and "worst_window" in v.evidence
+                if many:
+                    first = last = windows[v.evidence["worst_window"]]
+                t_lo = max(float(signals.t_s[0]), first[0] - 0.3 * limit_s)
+                t_hi = min(last[1], last[0] + 3.0 * limit_s)
                 ax.set_xlim(t_lo, t_hi)
-                if t_hi < windows[-1][1]:
+                if many:
+                    ax.text(0.99, 0.02, f"the worst of {len(windows)} windows (trigger at t = {first[0]:g} s)", ha="right",
+                            va="bottom", transform=ax.transAxes, fontsize=8, color="0.3")
+                elif t_hi < windows[-1][1]:
                     ax.text(0.99, 0.02, f"evaluated to t = {windows[-1][1]:.0f} s (axis cut)", ha="right",
                             va="bottom", transform=ax.transAxes, fontsize=8, color="0.3")
-                peak = max(float(np.max(y)), from_si(max(v.evidence["bands"]), unit) * 5)
+                shown = (signals.t_s >= t_lo) & (signals.t_s <= t_hi)
+                peak = max(float(np.max(y[shown])), from_si(max(v.evidence["bands"]), unit) * 5)
                 ax.set_ylim(bottom=0, top=peak * 1.05)
                 inset = ax.inset_axes([0.55, 0.35, 0.42, 0.35])
                 inset.plot(signals.t_s, y, color="tab:blue", lw=1.2)
