@@ -40,11 +40,13 @@ def plot_requirement(v: Verdict, signals: Signals, path: Path, *, scenario_name:
             ax.axvspan(start, end, color="0.9", zorder=0, label="evaluation window" if i == 0 else None)
         if "bands" in v.evidence:  # settling: band, trigger, deadline, settled point
             limit_s = to_si(v.limit, v.unit)
+            many = len(windows) > 3 and "worst_window" in v.evidence
+            labelled = v.evidence["worst_window"] if many else 0  # the window the axes frame
             for i, ((start, end), band) in enumerate(zip(windows, v.evidence["bands"])):
                 b = from_si(band, unit)
-                ax.hlines(b, start, end, colors="tab:green", linestyles="--", label=f"settling band (+/-{b:.3g} {unit})" if i == 0 else None)
-                ax.axvline(start, color="k", lw=0.8, ls=":", label="trigger" if i == 0 else None)
-                ax.axvline(start + limit_s, color="tab:red", lw=1.0, ls="--", label=f"limit ({v.limit:g} {v.unit} after trigger)" if i == 0 else None)
+                ax.hlines(b, start, end, colors="tab:green", linestyles="--", label=f"settling band (+/-{b:.3g} {unit})" if i == labelled else None)
+                ax.axvline(start, color="k", lw=0.8, ls=":", label="trigger" if i == labelled else None)
+                ax.axvline(start + limit_s, color="tab:red", lw=1.0, ls="--", label=f"limit ({v.limit:g} {v.unit} after trigger)" if i == labelled else None)
             if v.value is not None and v.evidence.get("settled", False) and len(windows) == 1:
                 t_set = windows[0][0] + to_si(v.value, v.unit)
                 ax.axvline(t_set, color="tab:green", lw=1.0, label=f"settled at +{v.value:.4g} {v.unit}")
@@ -52,7 +54,6 @@ def plot_requirement(v: Verdict, signals: Signals, path: Path, *, scenario_name:
                 # frame the triggers: a little before the first, three limits after the last; with
                 # more than three, the worst one (a run of many slews is unreadable whole)
                 first, last = windows[0], windows[-1]
-                many = len(windows) > 3 and "worst_window" in v.evidence
                 if many:
                     first = last = windows[v.evidence["worst_window"]]
                 t_lo = max(float(signals.t_s[0]), first[0] - 0.3 * limit_s)
