@@ -236,8 +236,10 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
     ref_i = np.zeros((4, 3))
     meas_valid = np.zeros(4, dtype=np.bool_)
     bias_true = np.zeros(3)
-    u_prev = np.zeros(3)
+    tau_cmd_prev = np.zeros(n_wheels)
     wheel_prev = np.zeros(n_wheels)
+    fsw_lag = np.zeros((n_wheels, 2))  # the estimator's model of the wheels' torque loops
+    fsw_torque_steps = np.zeros((estimator.n_steps, 3))
     i_target = -1
     i_command = -1
     i_ext = -1
@@ -277,8 +279,8 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
         if st_on:
             meas_valid[3] = star_tracker_rec.st_valid[b, k] != 0.0
             z_meas[3] = star_tracker_rec.q_bi_meas[b, k]
-        estimate_into(estimator, b, k, timing.frame_s, x, bias_true, z_meas, ref_i, meas_valid, u_prev, wheel_prev,
-                      ekf_work, q_bi_est, omega_b_est, estimate)
+        estimate_into(estimator, b, k, timing.frame_s, x, bias_true, z_meas, ref_i, meas_valid, tau_cmd_prev, wheel_prev,
+                      ekf_work, fsw_lag, fsw_torque_steps, q_bi_est, omega_b_est, estimate)
         i_target = target_into(targets, b, t_k, i_target, q_hold, env.r_i_m[k], env.v_i_m_s[k], q_prev, q_ti,
                                omega_t_t, target_work)
         q_prev[:] = q_ti
@@ -292,7 +294,7 @@ def _fly_member(b, timing, member_keys, x0, plant_n, drive_n, estimator, targets
             error_quaternion_into(q_bi_est, q_ti, q_bt)
             u_b[:] = 0.0
             tau_cmd[:] = 0.0
-        u_prev[:] = u_b
+        tau_cmd_prev[:] = tau_cmd
         wheel_prev[:] = wheels.wheel_speed_meas[b, k]
         target.q_ti[b, k] = q_ti
         control.q_bt[b, k] = q_bt

@@ -102,7 +102,7 @@ def _flow(x, h_w, u_b, period_s=1.0):
     _, P, A, Phi, tmp, *_ = work
     step, rk4 = work[11], work[12]
     y = x.copy()
-    propagate_into(y, P, period_s, 20, INERTIA, INERTIA_INV, h_w, u_b, np.zeros(3), 0.0, 0.0, A, Phi, step, tmp, rk4)
+    propagate_into(y, P, period_s, 20, INERTIA, INERTIA_INV, h_w, np.tile(u_b, (20, 1)), np.zeros(3), 0.0, 0.0, A, Phi, step, tmp, rk4)
     return y, Phi.copy()
 
 
@@ -155,7 +155,7 @@ def test_covariance_stays_symmetric_positive_definite_over_many_cycles():
     P[:, :] = np.diag([1e-4] * 3 + [0.3] * 3 + [1e-6] * 3)
     ref = np.array([0.0, 0.6, 0.8])
     for k in range(500):
-        propagate_into(x, P, 1.0, 4, INERTIA, INERTIA_INV, np.zeros(3), np.zeros(3), np.full(3, 1e-7), 1e-5, 1e-6,
+        propagate_into(x, P, 1.0, 4, INERTIA, INERTIA_INV, np.zeros(3), np.zeros((4, 3)), np.full(3, 1e-7), 1e-5, 1e-6,
                        F, Phi, IKH, tmp, rk4)
         C[:, :] = quat_to_matrix(x[3:7])
         z = np.zeros(4)

@@ -152,7 +152,7 @@ def build(
         x0=batched(x0, n),
         plant=plant,
         drive=drive_from_config(craft.wheels, n, timing.frame_s / timing.n_sub),
-        estimator=estimator_from_config(fsw, sensors, one, x0[3:7], n),
+        estimator=estimator_from_config(fsw, sensors, craft.wheels, one, x0[3:7], n),
         targets=guidance.params,
         controller=controller,
         external=external,

@@ -18,7 +18,8 @@ estimate a unit quaternion by construction (the reset below). The on-board 7-ele
 [omega; q] is kept as the nominal state.
 
 Propagation over a control period T with the flight software's own model (its inertia belief I,
-the wheel momentum h_w from the tachometers and the commanded body torque u_b held over T):
+the wheel momentum h_w from the tachometers, and the body torque u_b its wheels deliver: the
+commanded torques through its model of their torque loops, adcs.fsw.estimator):
 
     I d(omega)/dt = u_b - omega x (I omega + h_w),   dq/dt = 1/2 Q(q) omega,   d(beta)/dt = 0
 
@@ -130,18 +131,19 @@ def _step_transition_into(x, dt, inertia, inertia_inv, h_w, A, step):
 
 
 @njit(cache=True)
-def propagate_into(x, P, period_s, n_steps, inertia, inertia_inv, h_w, u_b, sigma_tau, sigma_theta, sigma_beta,
+def propagate_into(x, P, period_s, n_steps, inertia, inertia_inv, h_w, u_steps, sigma_tau, sigma_theta, sigma_beta,
                    A, Phi, step, tmp, rk4):
     """Advance the nominal state x and the covariance P over one control period: n_steps RK4
     steps of the model, Phi the product of the steps' transitions (each a second-order series
     with F at the step's midpoint, so the product is second-order accurate in the step), P <- Phi P Phi^T + Q (module docstring). A, Phi, step: (9, 9) scratch,
-    tmp (>= 9, 9), rk4 (5, 7)."""
+    tmp (>= 9, 9), rk4 (5, 7). u_steps (n_steps, 3): the body torque the model applies in each step."""
     dt = period_s / n_steps
     k1, k2, k3, k4, s = rk4[0], rk4[1], rk4[2], rk4[3], rk4[4]
     Phi[:, :] = 0.0
     for i in range(N_ERROR):
         Phi[i, i] = 1.0
-    for _ in range(n_steps):
+    for step_index in range(n_steps):
+        u_b = u_steps[step_index]
         for j in range(7):
             s[j] = x[j]
         _model_derivative_into(s, inertia, inertia_inv, h_w, u_b, k1)

@@ -5,7 +5,9 @@
 arithmetic is in adcs.fsw.ekf): it sees only the sensors' outputs (adcs.sensors), the wheel
 tachometers, its own commanded torque and the on-board ephemeris, never the truth. Each frame k:
 
-    1. propagate from t_{k-1} with u_b and the tachometer momentum of frame k-1;
+    1. propagate from t_{k-1} with the tachometer momentum of frame k-1 and the torque the
+       commands of frame k-1 deliver through the flight software's model of the wheels' torque
+       loops (their specified settling and damping, and torque limit);
     2. update with every sensor that gave a valid reading at t_k (a sensor without one, e.g.
        the sun sensors in umbra, the magnetometer while the radios transmit or the star
        tracker blinded, is skipped), either
@@ -37,6 +39,7 @@ import numpy as np
 from numba import njit
 from pydantic import Field, field_validator, model_validator
 
+from adcs.actuators.reaction_wheel import drive_from_config
 from adcs.attitude import quat_from_axis_angle, quat_multiply, quat_multiply_into, quat_to_matrix_into
 from adcs.batching import batched
 from adcs.channels import ChannelSpec
@@ -187,6 +190,12 @@ class EstimatorParams(NamedTuple):
     inertia_inv_b: np.ndarray  # (N, 3, 3)
     rotor_inertia: np.ndarray  # (N, W)
     wheel_axes_b: np.ndarray  # (N, W, 3)
+    wheel_lag_on: np.ndarray  # (N, W) the wheels' torque loops as the flight software models them,
+    wheel_lag_phi: np.ndarray  # (N, W, 2, 2)   discretised over one propagation step
+    wheel_lag_gamma: np.ndarray  # (N, W, 2)      (adcs.actuators.reaction_wheel)
+    wheel_lag_mean_state: np.ndarray  # (N, W, 2)
+    wheel_lag_mean_input: np.ndarray  # (N, W)
+    wheel_max_torque: np.ndarray  # (N, W) N m
     condition_of_pattern: np.ndarray  # (16,) int64: noise set for each valid-sensor bit pattern
     sigma_meas: np.ndarray  # (N, C, 4) rad or rad/s per SENSOR code
     sigma_process: np.ndarray  # (N, C, 3) [torque N m, attitude rad, bias rad/s]
@@ -214,9 +223,10 @@ def _noise_sets(cfg: EkfConfig):
     return lookup, np.array(meas), np.array(proc)
 
 
-def estimator_from_config(flight_software, sensors, plant_one, q_initial, n_members: int) -> EstimatorParams:
-    """From the validated ``flight_software.estimator`` and ``spacecraft.sensors``; ``plant_one``
-    is the nominal RigidBodyWheels (its inertia, rotors and axes are the default belief)."""
+def estimator_from_config(flight_software, sensors, wheels, plant_one, q_initial, n_members: int) -> EstimatorParams:
+    """From the validated ``flight_software.estimator``, ``spacecraft.sensors`` and
+    ``spacecraft.wheels``; ``plant_one`` is the nominal RigidBodyWheels (its inertia, rotors and
+    axes are the default belief; the wheels' torque loops, as specified, are the model of them)."""
     cfg = flight_software.estimator
     fitted = sensors.fitted()
     n = n_members
@@ -241,6 +251,7 @@ def estimator_from_config(flight_software, sensors, plant_one, q_initial, n_memb
     if not bias_on:
         sigma_process[:, 2] = 0.0
     codes = [SENSOR_NAMES.index(name) for name in order]
+    lag = drive_from_config(wheels, n, flight_software.control_period_s / cfg_ekf.propagation_substeps)
     return EstimatorParams(
         kind=kind,
         update=UPDATE_CASCADED if cfg_ekf.update == "cascaded" else UPDATE_MONOLITHIC,
@@ -252,6 +263,12 @@ def estimator_from_config(flight_software, sensors, plant_one, q_initial, n_memb
         inertia_inv_b=batched(np.linalg.inv(inertia), n),
         rotor_inertia=batched(plant_one.rotor_inertia, n),
         wheel_axes_b=batched(plant_one.wheel_axes_b, n),
+        wheel_lag_on=lag.lag_on,
+        wheel_lag_phi=lag.lag_phi,
+        wheel_lag_gamma=lag.lag_gamma,
+        wheel_lag_mean_state=lag.lag_mean_state,
+        wheel_lag_mean_input=lag.lag_mean_input,
+        wheel_max_torque=lag.max_torque,
         condition_of_pattern=lookup,
         sigma_meas=batched(sigma_meas, n),
         sigma_process=batched(sigma_process, n),
@@ -316,14 +333,16 @@ def true_error_into(x_est, omega_true, q_true, beta_true, q_tmp, out):
 
 
 @njit(cache=True)
-def estimate_into(params, b, k, period_s, x_truth, beta_true, z, ref_i, valid, u_prev, wheel_speed_prev, work,
-                  q_bi_est, omega_b_est, record):
+def estimate_into(params, b, k, period_s, x_truth, beta_true, z, ref_i, valid, tau_cmd_prev, wheel_speed_prev, work,
+                  lag_belief, u_steps, q_bi_est, omega_b_est, record):
     """Frame k of member b's estimator: writes q_bi_est, omega_b_est and the record's channels.
 
     z (4, 4): each sensor's measurement at t_k in SENSOR order (directions unit), ref_i (4, 3)
-    the on-board inertial references (field direction, sun), valid (4,) booleans; u_prev and
-    wheel_speed_prev: the commanded body torque and the tachometer readings of frame k - 1.
-    ``work`` is adcs.fsw.ekf.workspace(); at k = 0 the filter is initialised from params.
+    the on-board inertial references (field direction, sun), valid (4,) booleans; tau_cmd_prev
+    and wheel_speed_prev: the wheel torque commands and the tachometer readings of frame k - 1.
+    ``work`` is adcs.fsw.ekf.workspace(); lag_belief (W, 2) the modelled torque-loop states and
+    u_steps (n_steps, 3) scratch for the modelled body torque per step (:func:`wheel_torques_into`);
+    at k = 0 the filter is initialised from params.
     """
     x, P, F, Phi, tmp, r, H, R_diag, S, PHt, K, IKH, rk4, q_tmp, C = work
     if params.kind == 0:  # ESTIMATOR_TRUTH
@@ -347,7 +366,8 @@ def estimate_into(params, b, k, period_s, x_truth, beta_true, z, ref_i, valid, u
         sp = params.sigma_process[b, params.condition_of_pattern[_pattern(params, valid)]]
         tau = q_tmp[1, 0:3]
         tau[:] = sp[0]
-        propagate_into(x, P, period_s, params.n_steps, params.inertia_b[b], params.inertia_inv_b[b], h_w, u_prev,
+        wheel_torques_into(params, b, tau_cmd_prev, lag_belief, u_steps)
+        propagate_into(x, P, period_s, params.n_steps, params.inertia_b[b], params.inertia_inv_b[b], h_w, u_steps,
                        tau, sp[1], sp[2], F, Phi, IKH, tmp, rk4)
         if params.bias_on and math.floor(k * period_s / params.power_cycle_s) > math.floor((k - 1) * period_s / params.power_cycle_s):
             for i in range(6, N_ERROR):  # the gyros were power-cycled: their bias is new
@@ -408,6 +428,30 @@ def estimate_into(params, b, k, period_s, x_truth, beta_true, z, ref_i, valid, u
         record.nees[b, k] = acc
     else:
         record.nees[b, k] = np.nan
+
+
+@njit(cache=True)
+def wheel_torques_into(params, b, tau_cmd, lag_belief, u_steps):
+    """The body torque the flight software expects in each propagation step of a frame: the held
+    commands through its model of the wheels' torque loops (the substep mean of the lag output,
+    exact for a held input; adcs.actuators.reaction_wheel), clipped to the wheels' limit; the
+    body feels u = -sum_i a_i tau_i. Advances the modelled loop states lag_belief (W, 2)."""
+    for j in range(u_steps.shape[0]):
+        u_steps[j, 0] = u_steps[j, 1] = u_steps[j, 2] = 0.0
+        for i in range(tau_cmd.shape[0]):
+            if params.wheel_lag_on[b, i] != 0.0:
+                s0, s1 = lag_belief[i, 0], lag_belief[i, 1]
+                m = params.wheel_lag_mean_state[b, i]
+                t = m[0] * s0 + m[1] * s1 + params.wheel_lag_mean_input[b, i] * tau_cmd[i]
+                phi, gamma = params.wheel_lag_phi[b, i], params.wheel_lag_gamma[b, i]
+                lag_belief[i, 0] = phi[0, 0] * s0 + phi[0, 1] * s1 + gamma[0] * tau_cmd[i]
+                lag_belief[i, 1] = phi[1, 0] * s0 + phi[1, 1] * s1 + gamma[1] * tau_cmd[i]
+            else:
+                t = tau_cmd[i]
+            limit = params.wheel_max_torque[b, i]
+            t = min(max(t, -limit), limit)
+            for r in range(3):
+                u_steps[j, r] -= params.wheel_axes_b[b, i, r] * t
 
 
 @njit(cache=True, inline="always")
