@@ -130,6 +130,30 @@ def _step_transition_into(x, dt, inertia, inertia_inv, h_w, A, step):
         step[i, i] += 1.0
 
 
+@njit(cache=True, inline="always")
+def _product_into(A, B, out):
+    """out = A B for (9, 9) matrices (out aliases neither)."""
+    for i in range(N_ERROR):
+        for j in range(N_ERROR):
+            acc = 0.0
+            for m in range(N_ERROR):
+                acc += A[i, m] * B[m, j]
+            out[i, j] = acc
+
+
+@njit(cache=True, inline="always")
+def _congruence_into(T, P, tmp):
+    """P <- T P T^T, written symmetric (tmp: (>= 9, 9) scratch)."""
+    _product_into(T, P, tmp)
+    for i in range(N_ERROR):
+        for j in range(i, N_ERROR):
+            acc = 0.0
+            for m in range(N_ERROR):
+                acc += tmp[i, m] * T[j, m]
+            P[i, j] = acc
+            P[j, i] = acc
+
+
 @njit(cache=True)
 def propagate_into(x, P, period_s, n_steps, inertia, inertia_inv, h_w, u_steps, sigma_tau, sigma_theta, sigma_beta,
                    A, Phi, step, tmp, rk4):
@@ -150,12 +174,7 @@ def propagate_into(x, P, period_s, n_steps, inertia, inertia_inv, h_w, u_steps, 
         for j in range(7):
             s[j] = x[j] + 0.5 * dt * k1[j]
         _step_transition_into(s, dt, inertia, inertia_inv, h_w, A, step)  # F at the step's midpoint
-        for i in range(N_ERROR):  # Phi <- step Phi
-            for j in range(N_ERROR):
-                acc = 0.0
-                for m in range(N_ERROR):
-                    acc += step[i, m] * Phi[m, j]
-                tmp[i, j] = acc
+        _product_into(step, Phi, tmp)  # Phi <- step Phi
         for i in range(N_ERROR):
             for j in range(N_ERROR):
                 Phi[i, j] = tmp[i, j]
@@ -171,20 +190,7 @@ def propagate_into(x, P, period_s, n_steps, inertia, inertia_inv, h_w, u_steps, 
         n = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6])
         for j in range(3, 7):
             x[j] /= n
-    # P <- Phi P Phi^T + Q
-    for i in range(N_ERROR):
-        for j in range(N_ERROR):
-            acc = 0.0
-            for m in range(N_ERROR):
-                acc += Phi[i, m] * P[m, j]
-            tmp[i, j] = acc
-    for i in range(N_ERROR):
-        for j in range(i, N_ERROR):
-            acc = 0.0
-            for m in range(N_ERROR):
-                acc += tmp[i, m] * Phi[j, m]
-            P[i, j] = acc
-            P[j, i] = acc
+    _congruence_into(Phi, P, tmp)  # P <- Phi P Phi^T + Q
     t2 = period_s * period_s
     for i in range(3):
         for j in range(3):
@@ -293,21 +299,15 @@ def kalman_update_into(x, P, r, H, R_diag, m, S, PHt, K, IKH, tmp, q_tmp):
             for a in range(m):
                 acc += K[i, a] * H[a, j]
             IKH[i, j] = (1.0 if i == j else 0.0) - acc
-    for i in range(N_ERROR):
-        for j in range(N_ERROR):
-            acc = 0.0
-            for k in range(N_ERROR):
-                acc += IKH[i, k] * P[k, j]
-            tmp[i, j] = acc
+    _congruence_into(IKH, P, tmp)
     for i in range(N_ERROR):
         for j in range(i, N_ERROR):
             acc = 0.0
-            for k in range(N_ERROR):
-                acc += tmp[i, k] * IKH[j, k]
             for a in range(m):
                 acc += K[i, a] * R_diag[a] * K[j, a]
-            P[i, j] = acc
-            P[j, i] = acc
+            P[i, j] += acc
+            if j != i:
+                P[j, i] += acc
     # dx = K r and the reset
     dq = q_tmp[0]
     q_new = q_tmp[1]

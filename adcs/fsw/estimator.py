@@ -353,6 +353,7 @@ def estimate_into(params, b, k, period_s, x_truth, beta_true, z, ref_i, valid, t
         record.q_bi_est[b, k] = q_bi_est
         record.omega_b_est[b, k] = omega_b_est
         return
+    pattern = _pattern(params, valid)
     if k == 0:
         x[:] = params.x0[b]
         P[:, :] = params.p0[b]
@@ -363,7 +364,7 @@ def estimate_into(params, b, k, period_s, x_truth, beta_true, z, ref_i, valid, t
             hw = params.rotor_inertia[b, i] * wheel_speed_prev[i]
             for j in range(3):
                 h_w[j] += hw * params.wheel_axes_b[b, i, j]
-        sp = params.sigma_process[b, params.condition_of_pattern[_pattern(params, valid)]]
+        sp = params.sigma_process[b, params.condition_of_pattern[pattern]]
         tau = q_tmp[1, 0:3]
         tau[:] = sp[0]
         wheel_torques_into(params, b, tau_cmd_prev, lag_belief, u_steps)
@@ -374,7 +375,6 @@ def estimate_into(params, b, k, period_s, x_truth, beta_true, z, ref_i, valid, t
                 for j in range(N_ERROR):
                     P[i, j] = params.p0[b, i, j]
                     P[j, i] = params.p0[b, j, i]
-    pattern = _pattern(params, valid)
     sm = params.sigma_meas[b, params.condition_of_pattern[pattern]]
     innovation = record.innovation[b, k]
     if params.update == 0:  # UPDATE_MONOLITHIC: stack every valid block at the prior
