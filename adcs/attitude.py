@@ -335,6 +335,12 @@ def quat_to_axis_angle(q):
     return safe, angle
 
 
+def rotation_vector(q):
+    """Rotation vector (rad) of q, batched: the principal axis times the principal angle."""
+    axis, angle = quat_to_axis_angle(q)
+    return axis * angle[..., None]
+
+
 def error_quaternion(q_bi, q_ti):
     """q_bt = q_bi (x) q_ti^-1 with eta >= 0, batched."""
     return _apply(_error_quaternion_loop, (q_bi, q_ti), (1, 1), (4,))

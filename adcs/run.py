@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 import adcs
-from adcs.attitude import principal_angle, quat_to_matrix
+from adcs.attitude import principal_angle, quat_to_matrix, rotation_vector
 from adcs.config.build import BuiltScenario, build
 from adcs.config.loader import load_model
 from adcs.config.scenario_schema import Scenario
@@ -16,7 +16,7 @@ from adcs.fsw.guidance import LAW_THRUST_MODIFIED, LAW_THRUST_ORIGINAL
 from adcs.fsw.modes import MODE_ACTIVE, MODE_NAMES
 from adcs.fsw.thrust_guidance import thrust_in_force
 from adcs.signals import Channel, Event, Signals, pointing_error, target_change_events
-from adcs.simulation import STAGE_CHANNELS, FlightRecord, fly
+from adcs.simulation import STAGE_CHANNELS, FlightRecord, allocate_record, fly
 
 
 #: rows of EnvironmentRecord.disturbance_torque_b (adcs.environment.disturbances)
@@ -74,6 +74,7 @@ def record_to_signals(built: BuiltScenario, record: FlightRecord, provenance: di
     q_bt = record.control.q_bt
     ch |= {
         "attitude_error": Channel(principal_angle(q_bt), "rad", "-", "principal angle of q_bt"),
+        "attitude_error_b": Channel(rotation_vector(q_bt), "rad", "body", "rotation vector of q_bt (axis x principal angle)"),
         "h_i": Channel(h_i, "N m s", "inertial", "total angular momentum (body + wheels)"),
     }
     if env is not None:
@@ -95,20 +96,37 @@ def record_to_signals(built: BuiltScenario, record: FlightRecord, provenance: di
         )
     thrust = built.guidance.thrust
     kinds = None if thrust is None else ["target_change" if kind == 0 else "target_adjustment" for kind in thrust.row_kind]
-    events = target_change_events(
-        built.t_s, inp.targets.times, inp.targets.q_ti[0], inp.x0[0, 3:7], built.body_axes_b, kinds
-    )
+    # one set of target events when every member has the same targets, else each member's own
+    q_ti, q0 = inp.targets.q_ti, inp.x0[:, 3:7]
+    shared_targets = bool(np.all(q_ti == q_ti[:1]) and np.all(q0 == q0[:1]))
+    events = []
+    for b in range(1 if shared_targets else q_ti.shape[0]):
+        events += target_change_events(built.t_s, inp.targets.times, q_ti[b], q0[b], built.body_axes_b, kinds,
+                                       None if shared_targets else b)
     firings = built.guidance.firings
     events += [Event("thruster_firing", float(t)) for t in firings.times_s if 0.0 <= t <= built.t_s[-1]]
     if inp.targets.law in (LAW_THRUST_ORIGINAL, LAW_THRUST_MODIFIED):
         ch["thrust_cmd_i"] = Channel(thrust_in_force(built.t_s, inp.targets.times, inp.targets.thrust_i), "1", "inertial (TEME)",
                                      "commanded thrust direction in force (NaN before the first); the thruster axis is body +X")
     events += mode_events(built.t_s, inp.modes)
+    for start, duration in built.observations:
+        events += [Event(kind, float(t)) for kind, t in (("observation_start", start), ("observation_end", start + duration))
+                   if t <= built.t_s[-1]]
     if env is not None:
         for start, end in env.eclipse_windows():
             events += [Event("eclipse_entry", float(start)), Event("eclipse_exit", float(end))]
     events.sort(key=lambda e: e.time_s)
     return Signals(t_s=built.t_s, channels=ch, events=events, provenance=provenance)
+
+
+def preview_signals(built: BuiltScenario) -> Signals:
+    """The signals a flight of ``built`` will record, without flying: every channel (one sample
+    each, zero) with its unit, and every event (they come from the schedules, not the flight).
+    What requirements are checked against before anything flies."""
+    inp = built.inputs
+    record = allocate_record(inp.n_members, 0, inp.n_wheels, inp.active_stages())
+    record.truth.q_bi[..., 3] = record.control.q_bt[..., 3] = 1.0  # unit quaternions
+    return record_to_signals(built, record, {})
 
 
 def run_scenario(

@@ -30,11 +30,13 @@ class Channel:
 @dataclass(frozen=True)
 class Event:
     """Something that happened at ``time_s``; ``steps`` maps an error signal to the change the
-    event commands in it (e.g. the slew angle of a target change), SI."""
+    event commands in it (e.g. the slew angle of a target change), SI. ``member``: the batch
+    member it happened to, or None when it happened to every member (a schedule they share)."""
 
     kind: str
     time_s: float
     steps: dict[str, float] = field(default_factory=dict)
+    member: int | None = None
 
 
 @dataclass
@@ -50,8 +52,16 @@ class Signals:
     def __contains__(self, name: str) -> bool:
         return name in self.channels
 
-    def events_of(self, kind: str) -> list[Event]:
-        return [e for e in self.events if e.kind == kind]
+    @property
+    def n_members(self) -> int:
+        return max(c.values.shape[0] for c in self.channels.values())
+
+    def events_for(self, member: int) -> list[Event]:
+        """The events of batch member ``member``: its own and those every member shares."""
+        return [e for e in self.events if e.member is None or e.member == member]
+
+    def events_of(self, kind: str, member: int = 0) -> list[Event]:
+        return [e for e in self.events_for(member) if e.kind == kind]
 
     def save(self, path: Path) -> None:
         meta = {
@@ -61,7 +71,7 @@ class Signals:
                 n: {"unit": c.unit, "frame": c.frame, "description": c.description, "shape": list(c.values.shape)}
                 for n, c in self.channels.items()
             },
-            "events": [{"kind": e.kind, "time_s": e.time_s, "steps": e.steps} for e in self.events],
+            "events": [{"kind": e.kind, "time_s": e.time_s, "steps": e.steps, "member": e.member} for e in self.events],
         }
         arrays = {n: c.values for n, c in self.channels.items()}
         np.savez_compressed(path, t_s=self.t_s, __meta__=np.array(json.dumps(meta)), **arrays)
@@ -74,7 +84,7 @@ class Signals:
                 n: Channel(data[n], m["unit"], m["frame"], m["description"]) for n, m in meta["channels"].items()
             }
             t_s = data["t_s"]
-        events = [Event(e["kind"], e["time_s"], e["steps"]) for e in meta["events"]]
+        events = [Event(e["kind"], e["time_s"], e["steps"], e.get("member")) for e in meta["events"]]
         return cls(t_s=t_s, channels=channels, events=events, provenance=meta["provenance"])
 
 
@@ -83,10 +93,11 @@ def pointing_error(q_bt: np.ndarray, axis_b: np.ndarray) -> np.ndarray:
     return axis_angle_between(axis_b, rotate(quat_to_matrix(q_bt), axis_b))
 
 
-def target_change_events(t_s, target_times, target_q_ti, q_initial, body_axes_b, kinds=None) -> list[Event]:
+def target_change_events(t_s, target_times, target_q_ti, q_initial, body_axes_b, kinds=None, member=None) -> list[Event]:
     """One event per scheduled target that differs from the attitude held before it, inside
     the run; its steps are the commanded change of attitude_error and of each pointing error.
-    ``kinds`` (one per row) names each row's event; default "target_change" for every row."""
+    ``kinds`` (one per row) names each row's event; default "target_change" for every row.
+    ``member``: the batch member the targets are (None: every member's)."""
     events = []
     previous = np.asarray(q_initial)
     kinds = ["target_change"] * len(target_times) if kinds is None else kinds
@@ -100,6 +111,6 @@ def target_change_events(t_s, target_times, target_q_ti, q_initial, body_axes_b,
             for name, axis in body_axes_b.items():
                 # the axis' inertial target direction before and after: C_ti^T a
                 steps[f"pointing_error_{name}"] = float(axis_angle_between(c_old.T @ axis, c_new.T @ axis))
-            events.append(Event(kind, float(time_s), steps))
+            events.append(Event(kind, float(time_s), steps, member))
         previous = q_ti
     return events

@@ -57,6 +57,7 @@ class BuiltScenario:
     environment: EnvironmentTimeline | None
     seed: int  # the run seed the members' noise keys derive from (adcs.noise)
     guidance: GuidanceBuild  # the target law's parameters, the generator's schedule and firings
+    observations: tuple[tuple[float, float], ...] = ()  # scheduled (start_s, duration_s)
 
     @property
     def n_members(self) -> int:
@@ -170,5 +171,5 @@ def build(
     axes = {name: np.array(a) / np.linalg.norm(a) for name, a in scenario.body_axes.items()}
     return BuiltScenario(
         inputs=inputs, design=design, body_axes_b=axes, wheel_bias_momentum_b=bias_momentum_b, environment=timeline,
-        seed=seed, guidance=guidance,
+        seed=seed, guidance=guidance, observations=tuple((o.start_s, o.duration_s) for o in scenario.observations),
     )

@@ -346,6 +346,15 @@ class TargetSpec(Strict):
     attitude: AttitudeSpec
 
 
+class ObservationSpec(Strict):
+    """A scheduled observation (BRITE: an image of the target field): the run records
+    ``observation_start`` and ``observation_end`` events, and requirements may be judged
+    ``while: [observing]``."""
+
+    start_s: float = Field(ge=0)
+    duration_s: float = Field(gt=0)
+
+
 class ExternalTorqueRow(Strict):
     """Piecewise-constant external torque on the body from ``time_s`` on."""
 
@@ -383,6 +392,7 @@ class Scenario(Strict):
     flight_software: FlightSoftwareSpec
     targets: list[TargetSpec] = Field(default_factory=list)
     external_torque: list[ExternalTorqueRow] = Field(default_factory=list)
+    observations: list[ObservationSpec] = Field(default_factory=list)
     environment: EnvironmentConfig | None = Field(
         None, description="orbit, field, sun, shadow and disturbance torques; absent: free space"
     )
@@ -397,6 +407,15 @@ class Scenario(Strict):
         return v
 
     _ascending = field_validator("targets", "external_torque")(lambda rows: strictly_ascending(rows))
+
+    @field_validator("observations")
+    @classmethod
+    def _one_at_a_time(cls, rows):
+        for i in range(1, len(rows)):
+            if rows[i].start_s < rows[i - 1].start_s + rows[i - 1].duration_s:
+                raise ValueError(f"observation {i} starts at {rows[i].start_s:g} s, before observation {i - 1} ends "
+                                 f"({rows[i - 1].start_s + rows[i - 1].duration_s:g} s): one observation at a time")
+        return rows
 
     def optional_stages(self) -> set[str]:
         """The optional stages of the frame loop this scenario has (adcs.simulation.OPTIONAL_STAGES)."""
