@@ -114,20 +114,18 @@ CASES = {
         ORBIT, "  magnetorquer_law: {type: dumping, gain_per_s: 0.002}\n",
         "  magnetorquer_law: {type: dumping, gain_per_s: 0.002}\n  target_law: {type: thrust_vector, generator: {phase: cruise}}\n",
         "flight_software.target_law.generator.phase", "pco", "target_law"),
-    "nan requirement limit": (REQS, "limit: {value: 50, unit: s}", "limit: {value: .nan, unit: s}", "requirements[0].limit.value", "finite", None),
-    "-inf requirement limit": (REQS, "limit: {value: 50, unit: s}", "limit: {value: -.inf, unit: s}", "requirements[0].limit.value", "finite", None),
-    "negative settling limit": (REQS, "limit: {value: 50, unit: s}", "limit: {value: -5, unit: s}", "requirements[0].limit.value", "must be positive", None),
+    "nan requirement limit": (REQS, "limit: {value: 50, unit: s}", "limit: {value: .nan, unit: s}", "requirements[1].limit.value", "finite", None),
+    "-inf requirement limit": (REQS, "limit: {value: 50, unit: s}", "limit: {value: -.inf, unit: s}", "requirements[1].limit.value", "finite", None),
+    "negative settling limit": (REQS, "limit: {value: 50, unit: s}", "limit: {value: -5, unit: s}", "requirements[1].limit.value", "must be positive", None),
     "window ending before it starts": (
-        REQS, "    trigger: target_change\n    band_fraction: 0.02\n    comparison: \"<=\"\n    limit: {value: 50, unit: s}",
-        "    window: {start_s: 100, end_s: 50}\n    limit: {value: 5, unit: deg}", "requirements[0].window.end_s", "must be after start_s", "window"),
+        REQS, "    trigger: {upon: target_change}\n    metric: {type: settling_time, band_fraction: 0.02}",
+        "    scope: {from_s: 100, to_s: 50}\n    metric: max", "requirements[1].scope.to_s", "must not be before from_s", "scope"),
 }
 
 
 @pytest.mark.parametrize("case", CASES, ids=list(CASES))
 def test_bad_input_is_refused_at_its_field(case, tree, capsys):
     file, old, new, field, words, at = CASES[case]
-    if file == REQS and "window" in new:
-        tree(REQS, "metric: settling_time", "metric: max")
     edited = tree(file, old, new)
     scenario = tree.root / (file if file != REQS else SLEW)
     problems = refused(capsys, [scenario], tree.root / "out")

@@ -41,7 +41,7 @@ def test_bundled_slew_passes_and_writes_artefacts(root, tmp_path, capsys):
 
 def test_a_20_s_limit_fails_with_negative_margin(scenario_variant, tmp_path):
     def tighten(reqs):
-        reqs["requirements"][0]["limit"]["value"] = 20
+        next(r for r in reqs["requirements"] if r["id"] == "AC.16")["limit"]["value"] = 20
 
     path = scenario_variant(SLEW, edit_requirements=tighten)
     out = tmp_path / "out"
@@ -81,8 +81,9 @@ def test_unknown_key_and_unknown_requirement_id_are_bad_input(scenario_variant, 
     assert "AC.99" in capsys.readouterr().err
 
 
-def test_no_target_change_is_untested_and_exits_1(scenario_variant, tmp_path):
-    path = scenario_variant(SLEW, edit_scenario=lambda s: s.update(targets=[]))
+def test_no_target_change_in_the_run_is_untested_and_exits_1(scenario_variant, tmp_path):
+    """The scenario can change targets (it schedules one), but not within the run."""
+    path = scenario_variant(SLEW, edit_scenario=lambda s: s["targets"][0].update(time_s=500.0))
     out = tmp_path / "out"
     assert main([str(path), "--out", str(out)]) == 1
     assert json.loads((out / "results.json").read_text())["runs"][0]["requirements"][0]["verdict"] == "untested"
@@ -158,3 +159,25 @@ def test_corrupted_tle_checksum_exits_2_naming_the_tle_line(root, tmp_path, caps
     assert main([str(bad)]) == 2
     err = capsys.readouterr().err
     assert f"{bad}:" in err and "environment.orbit.tle" in err and "line 1" in err and "checksum" in err
+
+
+def test_report_and_markdown_without_out(root, tmp_path, capsys):
+    """--report alone writes the one HTML file (plots embedded) and --format markdown prints a table."""
+    report = tmp_path / "review" / "report.html"
+    assert main([str(root / "scenarios" / SLEW), "--report", str(report), "--format", "markdown"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("| requirement | canx45_slew90 |\n|---|---|\n| AC.16 | **PASS** 31 s (+19) |")
+    assert "`upon each target_change, the settling time (band 2 % of the step) of |pointing_error_thruster| <= 50 s`" in out
+    html = report.read_text()
+    assert 'id="requirement-matrix"' in html and "upon each target_change" in html
+    assert html.count("data:image/png;base64,") >= 4 and "http://" not in html and "https://" not in html
+    assert sorted(p.name for p in report.parent.iterdir()) == ["report.html"]
+
+
+def test_the_matrix_is_coloured_only_on_request():
+    from verify.report.matrix import matrix_text
+    from verify.verdicts import BatchVerdict, Verdict
+
+    v = Verdict(id="R", text="", verdict="fail", value=2.0, limit=1.0, unit="deg", margin=-1.0, comparison="<=", signal="x")
+    runs = [{"name": "run", "results": [BatchVerdict([v])]}]
+    assert "\033[31m" in matrix_text(runs, colour=True) and "\033[" not in matrix_text(runs)

@@ -6,7 +6,7 @@ import pytest
 from adcs.signals import Channel, Event, Signals
 from verify import metrics
 from verify.evaluate import evaluate
-from verify.requirements import SettlingTime, WindowMetric
+from verify.requirements import Requirement
 from verify.verdicts import compare
 
 
@@ -37,9 +37,12 @@ def test_not_settled_when_the_last_sample_is_outside_the_band():
 def test_rms_and_max_of_a_sine():
     t = np.linspace(0.0, 100.0, 100001)
     x = 3.0 * np.sin(2 * np.pi * t / 10.0)
-    values = metrics.window_values(t, x, 0.0, 100.0)
-    assert metrics.rms(values) == pytest.approx(3.0 / np.sqrt(2.0), rel=1e-4)
-    assert metrics.maximum(values) == pytest.approx(3.0, rel=1e-6)
+    signals = Signals(t_s=t, channels={"err": Channel(x[None], "rad", "-", "")}, events=[], provenance={})
+    of = lambda metric: evaluate(Requirement.model_validate(  # noqa: E731
+        {"id": "R", "text": "", "applies_to": ["S"], "signal": "err", "metric": metric, "limit": {"value": 10, "unit": "rad"}}), signals)
+    assert of("rms").value == pytest.approx(3.0 / np.sqrt(2.0), rel=1e-4)
+    assert of("max").value == pytest.approx(3.0, rel=1e-6)
+    assert of("mean").value == pytest.approx(6.0 / np.pi, rel=1e-4)  # mean of |sin| = 2 / pi
 
 
 @pytest.mark.parametrize(
@@ -56,10 +59,10 @@ def _signals(x, events):
 
 
 def _settling(limit_s=50.0):
-    return SettlingTime(
-        id="R", text="", applies_to=["S"], metric="settling_time", signal="err",
-        limit={"value": limit_s, "unit": "s"},
-    )
+    return Requirement.model_validate({
+        "id": "R", "text": "", "applies_to": ["S"], "signal": "err", "trigger": {"upon": "target_change"},
+        "metric": {"type": "settling_time", "band_fraction": 0.02}, "limit": {"value": limit_s, "unit": "s"},
+    })
 
 
 def test_settling_requirement_without_trigger_is_untested_not_pass():
@@ -99,7 +102,7 @@ def test_a_window_ends_before_the_next_command_change_of_any_kind():
     events = [Event("target_change", 0.0, {"err": 1.0}), Event("target_adjustment", 40.0, {"err": 1.0}),
               Event("target_change", 80.0, {"err": 1.0})]
     v = evaluate(_settling(50.0), _signals(x, events))
-    assert v.verdict == "pass" and v.value == 20.0 and v.evidence["windows"][0] == (0.0, 40.0 - 1e-6)
+    assert v.verdict == "pass" and v.value == 20.0 and v.evidence["overlays"]["windows"][0] == (0.0, 40.0 - 1e-6)
 
 
 def test_a_change_cut_short_by_the_run_end_is_left_out_not_untested():
@@ -111,20 +114,21 @@ def test_a_change_cut_short_by_the_run_end_is_left_out_not_untested():
     assert only_cut.verdict == "untested"
 
 
-def test_non_finite_signal_is_error():
+def test_infinite_signal_is_error():
     x = np.zeros(100)
-    x[50] = np.nan
+    x[50] = np.inf
     v = evaluate(_settling(), _signals(x, [Event("target_change", 0.0, {"err": 1.0})]))
     assert v.verdict == "error"
 
 
 def test_window_metric_converts_units_and_outside_window_is_untested():
     x = np.full(100, np.deg2rad(2.0))
-    req = WindowMetric(
-        id="R", text="", applies_to=["S"], metric="max", signal="err", limit={"value": 5.0, "unit": "deg"},
-        window={"start_s": 10.0},
-    )
+    req = Requirement.model_validate({
+        "id": "R", "text": "", "applies_to": ["S"], "metric": "max", "signal": "err", "limit": {"value": 5.0, "unit": "deg"},
+        "scope": {"from_s": 10.0},
+    })
     v = evaluate(req, _signals(x, []))
     assert v.verdict == "pass" and v.value == pytest.approx(2.0) and v.margin == pytest.approx(3.0)
-    late = req.model_copy(update={"window": req.window.model_copy(update={"start_s": 500.0})})
+    assert v.margin_normalised == pytest.approx(0.6)
+    late = Requirement.model_validate(req.model_dump(by_alias=True) | {"scope": {"from_s": 500.0}})
     assert evaluate(late, _signals(x, [])).verdict == "untested"

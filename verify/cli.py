@@ -1,10 +1,11 @@
-"""adcs-verify SCENARIO.yaml [MORE.yaml ...] [--out DIR] [--seed N]
+"""adcs-verify SCENARIO.yaml [MORE.yaml ...] [--out DIR] [--report FILE.html] [--seed N] [--members N] [--format text|markdown]
 
 Exit codes: 0 every requirement passes; 1 any fail, untested or error; 2 bad input (usage,
 YAML, schema: one message per problem naming file, line and field); 3 internal error.
 Everything that can be checked without flying is checked first, for every scenario: the
-schemas, the requirement files, the files a scenario names, the controller design, the
-orbit and environment, and the output directory. Bad input writes nothing. Outputs are
+schemas, the requirement files, the requirements against what the scenario records (signals,
+body axes, events, conditions, units: verify.preflight), the files a scenario names, the
+controller design, the orbit and environment, and the output paths. Bad input writes nothing. Outputs are
 written file by file through a temporary name (verify.output), so an existing file is only
 ever replaced by a complete new one.
 """
@@ -21,14 +22,15 @@ from pathlib import Path
 import adcs
 from adcs._jit_cache import kernel_is_cached
 from adcs.config.build import BuiltScenario, build
-from adcs.config.loader import ConfigError, FieldError, load_model, load_yaml, locate, validate
+from adcs.config.loader import ConfigError, FieldError, load_yaml, locate, validate
 from adcs.config.scenario_schema import Scenario
-from adcs.run import run_scenario
-from verify.evaluate import evaluate
-from verify.output import OutputDirError, check_output_dir, write_bytes, write_with
+from adcs.run import preview_signals, run_scenario
+from verify import preflight
+from verify.evaluate import evaluate_batch
+from verify.output import OutputDirError, check_output_dir, check_output_file, write_bytes, write_with
 from verify.report.findings import findings, findings_text
 from verify.report.junit import junit_document
-from verify.report.matrix import matrix_text
+from verify.report.matrix import markdown_matrix, matrix_text
 from verify.report.results import dumps, results_document
 from verify.report.thrust_events import thrust_events_csv
 from verify.requirements import RequirementFile
@@ -40,14 +42,15 @@ EXIT_PASS, EXIT_NOT_ALL_PASS, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 class Plan:
     path: Path
     scenario: Scenario
-    requirements: list  # requirement models that apply
+    selected: list[preflight.Selected]  # the requirements that apply, with where they are written
     built: BuiltScenario
 
 
-def prepare(path: Path, seed: int | None = None) -> Plan:
-    """Validate a scenario and the requirement files it names, select the requirements and
-    build the scenario (files it names, controller design, environment) with ``seed`` (None:
-    the scenario's): everything short of flying. Raises ConfigError naming file, line and field."""
+def prepare(path: Path, seed: int | None = None, members: int = 1) -> Plan:
+    """Validate a scenario and the requirement files it names, select the requirements, build
+    the scenario (files it names, controller design, environment) for ``members`` batch members
+    with ``seed`` (None: the scenario's), and check the requirements against what it will
+    record: everything short of flying. Raises ConfigError naming file, line and field."""
     data, marks = load_yaml(path)
     scenario = validate(Scenario, data, marks, path)
     selected = []
@@ -55,25 +58,31 @@ def prepare(path: Path, seed: int | None = None) -> Plan:
         req_path = (path.parent / ref.file).resolve()
         if not req_path.is_file():
             raise locate(path, marks, FieldError(("requirements", i, "file"), f"requirement file {ref.file!r} not found (looked for {req_path})"))
-        file = load_model(req_path, RequirementFile)
-        by_id = {r.id: r for r in file.requirements}
+        req_data, req_marks = load_yaml(req_path)
+        file = validate(RequirementFile, req_data, req_marks, req_path)
+        entries = [preflight.Selected(r, req_path, req_marks, k) for k, r in enumerate(file.requirements)]
+        by_id = {e.requirement.id: e for e in entries}
         if ref.ids is None:
-            selected += [r for r in file.requirements if scenario.spacecraft.name in r.applies_to]
+            selected += [e for e in entries if scenario.spacecraft.name in e.requirement.applies_to]
             continue
         for j, rid in enumerate(ref.ids):
             key = ("requirements", i, "ids", j)
             if rid not in by_id:
                 raise locate(path, marks, FieldError(key, f"no requirement {rid!r} in {ref.file} (it has {', '.join(by_id)})"))
-            if scenario.spacecraft.name not in by_id[rid].applies_to:
+            if scenario.spacecraft.name not in by_id[rid].requirement.applies_to:
                 raise locate(path, marks, FieldError(
-                    key, f"{rid} applies to {by_id[rid].applies_to}, not to spacecraft {scenario.spacecraft.name!r}"
+                    key, f"{rid} applies to {by_id[rid].requirement.applies_to}, not to spacecraft {scenario.spacecraft.name!r}"
                 ))
             selected.append(by_id[rid])
     try:
-        built = build(scenario, path.parent, seed=seed)
+        built = build(scenario, path.parent, seed=seed, batch_size=members)
     except FieldError as err:
         raise locate(path, marks, err) from None
-    return Plan(path=path, scenario=scenario, requirements=selected, built=built)
+    has = {name for name, present in (
+        ("environment", scenario.environment is not None), ("guidance", built.guidance.thrust is not None),
+        ("targets", bool(scenario.targets)), ("observations", bool(scenario.observations))) if present}
+    preflight.check(selected, preview_signals(built), has, scenario.name)
+    return Plan(path=path, scenario=scenario, selected=selected, built=built)
 
 
 def _run_dir_names(plans: list[Plan]) -> list[str]:
@@ -85,52 +94,51 @@ def _run_dir_names(plans: list[Plan]) -> list[str]:
     return names
 
 
-def execute(plans: list[Plan], out: Path | None, log) -> list[dict]:
-    """Fly every scenario, evaluate its requirements, write artefacts; returns the runs."""
+def execute(plans: list[Plan], out: Path | None, report: Path | None, log) -> list[dict]:
+    """Fly every scenario, evaluate its requirements on every member, write artefacts; returns the runs."""
     runs = []
     if not kernel_is_cached("simulation._fly_members"):
         log("compiling the simulation kernel for this machine (once, about a minute; cached afterwards) ...")
     for plan, dir_name in zip(plans, _run_dir_names(plans)):
         sim = plan.scenario.simulation
-        log(f"flying {plan.path} ({sim.duration_s:g} s simulated, step {sim.step_s:g} s) ...")
+        n = plan.built.n_members
+        log(f"flying {plan.path} ({sim.duration_s:g} s simulated, step {sim.step_s:g} s"
+            + (f", {n} members" if n > 1 else "") + ") ...")
         started = time.perf_counter()
         built, signals = run_scenario(plan.scenario, plan.path, built=plan.built)
         log(f"  done in {time.perf_counter() - started:.2f} s wall")
-        verdicts = [evaluate(req, signals) for req in plan.requirements]
         run = {
             "name": dir_name,
             "scenario": str(plan.path),
             "scenario_sha256": signals.provenance["scenario_sha256"],
             "seed": signals.provenance["seed"],
             "spacecraft": plan.scenario.spacecraft.name,
-            "verdicts": verdicts,
+            "description": plan.scenario.description,
+            "members": n,
+            "results": [evaluate_batch(sel.requirement, signals) for sel in plan.selected],
+            "selected": plan.selected,
             "findings": findings(signals),
+            "controller_design": None if built.design is None else built.design.summary(),
         }
+        if out is not None or report is not None:
+            # plots cost matplotlib's import (0.3 s) and the drawing: only a run that keeps them pays
+            from verify.report.figures import run_figures
+            from verify.report.parameters import effective_parameters
+
+            run["parameters"] = effective_parameters(plan.scenario, plan.path)
+            run["figures"] = run_figures(run, signals, plan.scenario)
         runs.append(run)
         if out is not None:
-            # matplotlib costs 0.3 s to import: only a run that writes plots pays it
-            from verify.report.plots import plot_environment, plot_estimation, plot_requirement, plot_sensors
-
             run_dir = out / dir_name
             write_with(run_dir / "signals.npz", signals.save)
-            if built.design is not None:
-                write_bytes(run_dir / "controller_design.txt", built.design.summary().encode() + b"\n")
+            if run["controller_design"] is not None:
+                write_bytes(run_dir / "controller_design.txt", run["controller_design"].encode() + b"\n")
             write_bytes(run_dir / "findings.txt", findings_text(run["findings"]).encode() + b"\n")
             if built.guidance.firings.times_s.size:
                 write_bytes(run_dir / "thrust_events.csv", thrust_events_csv(built, signals).encode())
-            for v in verdicts:
-                safe_id = "".join(c if c.isalnum() or c in "._-" else "_" for c in v.id)
-                write_with(
-                    run_dir / f"{safe_id}.png", lambda p: plot_requirement(v, signals, p, scenario_name=plan.scenario.name)
-                )
-            if "sunlit_fraction" in signals:
-                write_with(
-                    run_dir / "environment.png", lambda p: plot_environment(signals, p, scenario_name=plan.scenario.name)
-                )
-            write_with(run_dir / "sensors.png", lambda p: plot_sensors(signals, p, scenario_name=plan.scenario.name))
-            if plan.scenario.flight_software.estimator != "truth":
-                write_with(run_dir / "estimation.png", lambda p: plot_estimation(signals, p, scenario_name=plan.scenario.name))
-            log(f"  wrote {run_dir}/ (signals.npz, findings.txt, {len(verdicts)} requirement plot(s), sensors.png)")
+            for name, png in run["figures"].items():
+                write_bytes(run_dir / name, png)
+            log(f"  wrote {run_dir}/ (signals.npz, findings.txt, {len(run['figures'])} plots)")
     return runs
 
 
@@ -154,12 +162,18 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("scenarios", nargs="+", type=Path, metavar="SCENARIO.yaml")
     parser.add_argument("--out", type=Path, help="write signals, plots, results.json and junit.xml here")
+    parser.add_argument("--report", type=Path, metavar="FILE.html", help="write the design-review report (one self-contained HTML file)")
+    parser.add_argument("--format", choices=("text", "markdown"), default="text", help="the matrix on stdout: text (default) or markdown")
     parser.add_argument("--seed", type=int, help="override every scenario's seed")
+    parser.add_argument("--members", type=int, default=1, metavar="N",
+                        help="fly N batch members, each with its own noise draws (its seed derived from the run seed and its number)")
     parser.add_argument("--version", action="version", version=f"adcs-verify {adcs.__version__}")
     args = parser.parse_args(argv)  # usage errors exit 2
     log = lambda msg: print(msg, file=sys.stderr, flush=True)
     if args.seed is not None and not 0 <= args.seed <= 2**63 - 1:
         parser.error(f"--seed={args.seed}: expected a whole number from 0 to 2**63 - 1")
+    if not 1 <= args.members <= 100_000:
+        parser.error(f"--members={args.members}: expected a whole number from 1 to 100000")
     try:
         return _verify(args, log)
     except Exception as exc:  # noqa: BLE001 - the contract: exit 3, a message, no bare traceback
@@ -170,12 +184,15 @@ def _verify(args, log) -> int:
     plans, problems = [], []
     for path in args.scenarios:
         try:
-            plans.append(prepare(path, args.seed))
+            plans.append(prepare(path, args.seed, args.members))
         except ConfigError as err:
             problems += [problem.one_line() for problem in err.problems]
-    if not problems and args.out is not None:
+    if not problems:
         try:
-            check_output_dir(args.out)
+            if args.out is not None:
+                check_output_dir(args.out)
+            if args.report is not None:
+                check_output_file(args.report, "--report")
         except OutputDirError as err:
             problems.append(str(err))
     if problems:
@@ -183,20 +200,35 @@ def _verify(args, log) -> int:
             print(f"adcs-verify: error: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT
     for plan in plans:
-        if not plan.requirements:
+        if not plan.selected:
             log(
                 f"adcs-verify: {plan.path}: selects no requirement (its 'requirements' list is empty, or none "
                 f"applies to spacecraft {plan.scenario.spacecraft.name!r}): nothing to verify"
             )
 
-    runs = execute(plans, args.out, log)
-    print(matrix_text(runs))
+    runs = execute(plans, args.out, args.report, log)
+    print(markdown_matrix(runs) if args.format == "markdown" else matrix_text(runs, colour=_colour(sys.stdout)))
+    if args.out is not None or args.report is not None:
+        document = results_document(adcs.__version__, runs)
     if args.out is not None:
-        write_bytes(args.out / "results.json", dumps(results_document(adcs.__version__, runs)).encode())
+        write_bytes(args.out / "results.json", dumps(document).encode())
         write_bytes(args.out / "junit.xml", junit_document(runs))
-        log(f"wrote {args.out}/results.json and {args.out}/junit.xml")
-    all_pass = all(v.passed for run in runs for v in run["verdicts"]) and all(run["verdicts"] for run in runs)
+        write_bytes(args.out / "results.md", markdown_matrix(runs).encode() + b"\n")
+        log(f"wrote {args.out}/results.json, junit.xml and results.md")
+    if args.report is not None:
+        from verify.report.html import html_report
+
+        write_bytes(args.report, html_report(document, {run["name"]: run["figures"] for run in runs}))
+        log(f"wrote {args.report}")
+    all_pass = all(r.passed for run in runs for r in run["results"]) and all(run["results"] for run in runs)
     return EXIT_PASS if all_pass else EXIT_NOT_ALL_PASS
+
+
+def _colour(stream) -> bool:
+    """Colour the matrix on a terminal, unless NO_COLOR is set (https://no-color.org)."""
+    import os
+
+    return stream.isatty() and not os.environ.get("NO_COLOR")
 
 
 if __name__ == "__main__":

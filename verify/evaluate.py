@@ -1,6 +1,10 @@
-"""Evaluate one requirement on the recorded signals of one run: windows -> metric -> verdict.
+"""Evaluate a requirement on the recorded signals: per batch member, then the batch's aggregate.
 
-The verifier reads signals only (adcs.signals); it never reaches into the simulator.
+signal -> scope (a mask of samples) -> segments (the whole scope, each complete orbit, or each
+trigger's response window) -> the metric on each segment (verify.metrics) -> the worst segment's
+robustness is the verdict's margin (``always`` over segments). docs/requirements-language.md
+defines every step. The verifier reads signals only (adcs.signals); it never reaches into the
+simulator.
 """
 
 from __future__ import annotations
@@ -9,94 +13,175 @@ import numpy as np
 
 from adcs.config.units import from_si, si_unit, to_si
 from adcs.signals import Signals
-from verify import metrics
-from verify.requirements import SettlingTime, WindowMetric
-from verify.verdicts import ERROR, FAIL, UNTESTED, Verdict, compare
+from verify.metrics import METRICS, Measure, Segment
+from verify.requirements import Budget, Requirement, statement
+from verify.verdicts import ERROR, FAIL, PASS, UNTESTED, BatchVerdict, Verdict, compare
+from verify.windows import (
+    WindowError, intervals, longest_eclipse_s, observation_duration_s, orbit_masks, orbit_period_s, sample_at, scope_mask,
+)
 
 
-def evaluate(req: SettlingTime | WindowMetric, signals: Signals, *, member: int = 0) -> Verdict:
+def evaluate_batch(req: Requirement, signals: Signals) -> BatchVerdict:
+    """Every member's verdict of ``req`` and their aggregate."""
+    return BatchVerdict([evaluate(req, signals, member=b) for b in range(signals.n_members)])
+
+
+def evaluate(req: Requirement, signals: Signals, *, member: int = 0) -> Verdict:
     """The verdict of ``req`` on batch member ``member`` of ``signals``."""
+    spec = METRICS[req.metric.type]
     unit = req.limit.unit
 
-    def verdict(kind, value_si=None, note="", evidence=None, lower_bound=False):
+    def verdict(kind, value_si=None, note="", evidence=None, lower_bound=False, limit=None):
         """kind "measured" is compared with the limit; a lower bound can only fail."""
+        limit = req.limit.value if limit is None else limit
         value = None if value_si is None else from_si(value_si, unit)
-        margin = None
+        margin = normalised = None
         if kind == "measured":
-            kind, margin = compare(value, req.comparison, req.limit.value)
+            kind, margin = compare(value, req.comparison, limit)
+            normalised = margin / abs(limit) if limit != 0 else None
             if lower_bound:
                 kind = FAIL
         return Verdict(
-            id=req.id, text=req.text, verdict=kind, value=value, limit=req.limit.value, unit=unit,
-            margin=margin, comparison=req.comparison, signal=req.signal, note=note, evidence=evidence or {},
+            id=req.id, text=req.text, verdict=kind, value=value, limit=limit, unit=unit, margin=margin,
+            comparison=req.comparison, signal=req.signal, note=note, evidence=evidence or {}, member=member,
+            margin_normalised=normalised, metric=req.metric.type, statement=statement(req),
         )
 
     if req.signal not in signals:
         return verdict(ERROR, note=f"signal {req.signal!r} was not recorded (available: {', '.join(sorted(signals.channels))})")
+    for state in ("q_bi", "omega_b"):
+        if state in signals and not np.all(np.isfinite(signals[state][min(member, signals[state].shape[0] - 1)])):
+            return verdict(ERROR, note=f"the run diverged or crashed: {state} has non-finite samples")
     channel = signals.channels[req.signal]
-    values = channel.values[member]
-    if not np.all(np.isfinite(values)):
-        return verdict(ERROR, note=f"signal {req.signal!r} has non-finite samples (the run diverged or crashed)")
-    t_s = signals.t_s
-    if isinstance(req, SettlingTime):
-        if si_unit(unit) != "s":
-            return verdict(ERROR, note=f"limit unit {unit!r} is not a time")
-        return _settling(req, signals, t_s, values, verdict)
-    if si_unit(unit) != channel.unit:
-        return verdict(ERROR, note=f"limit unit {unit!r} does not measure signal {req.signal!r} in {channel.unit}")
-    end = t_s[-1] if req.window.end_s is None else req.window.end_s
-    samples = metrics.window_values(t_s, values, req.window.start_s, end)
-    evidence = {"windows": [(req.window.start_s, float(min(end, t_s[-1])))]}
-    if samples.size == 0 or req.window.start_s > t_s[-1]:
-        return verdict(UNTESTED, note=f"window [{req.window.start_s}, {end}] s is outside the run [0, {t_s[-1]}] s", evidence=evidence)
-    value = metrics.maximum(samples) if req.metric == "max" else metrics.rms(samples)
-    return verdict("measured", value, evidence=evidence)
+    raw = np.asarray(channel.values[min(member, channel.values.shape[0] - 1)], dtype=float)
+    if np.any(np.isinf(raw)):
+        return verdict(ERROR, note=f"signal {req.signal!r} has infinite samples")
+    x = _select(req, raw, spec.magnitude)
+    try:
+        limit_si, limit = _limit(req, signals, member)
+        mask = scope_mask(req.scope, signals, member)
+        segments, cut = _segments(req, signals, member, x, mask, limit_si)
+    except WindowError as err:
+        return verdict(ERROR, note=str(err))
+    expected = {"signal": channel.unit, "s": "s", "1": "1"}[spec.unit]
+    if si_unit(unit) != expected:
+        return verdict(ERROR, note=f"limit unit {unit!r} does not measure {req.metric.type} of {req.signal} ({expected})")
+    gaps = int(np.sum(np.isnan(x[mask]) if x.ndim == 1 else np.isnan(x[mask]).any(axis=1)))
+    scope_note = "" if not gaps else f"{gaps} sample(s) of the window are gaps (no reading) and were left out"
+
+    measures = [spec.compute(req.metric, seg) for seg in segments]
+    bound = getattr(req.metric, "bound", None) or getattr(req.metric, "band", None)
+    evidence = {"scope": intervals(signals.t_s, mask), "segments": [intervals(signals.t_s, s.mask) for s in segments],
+                "level": spec.level, "metric_unit": expected, "limit_si": limit_si, "series_si": x,
+                "signal_unit": channel.unit, "bound_unit": None if bound is None else bound.unit,
+                "triggers": [] if req.trigger is None else [e.time_s for e in signals.events_for(member) if e.kind == req.trigger.upon]}
+    judged = [(i, m) for i, m in enumerate(measures) if m.value is not None]
+    if not segments or not judged:
+        reason = cut or (measures[0].reason if measures else _no_segment_reason(req))
+        evidence["overlays"] = _merged([m.overlays for m in measures])
+        return verdict(UNTESTED, note=reason, evidence=evidence, limit=limit)
+    # always over segments: the worst robustness (a lower bound counts as failing)
+    scored = [(compare(from_si(m.value, unit), req.comparison, limit)[1] - (np.inf if m.lower_bound else 0.0), i, m)
+              for i, m in judged]
+    _, worst_i, worst = min(scored, key=lambda s: s[0])
+    evidence |= {
+        "worst_segment": worst_i, "worst_time_s": worst.worst_time_s, "overlays": _merged([m.overlays for m in measures]),
+        "per_event": [p for m in measures for p in m.per_event], "per_segment": [m.value for m in measures],
+    }
+    if worst.worst_time_s is not None and x.ndim == 1:
+        evidence["worst_value_si"] = float(x[sample_at(signals.t_s, worst.worst_time_s)])
+    notes = list(worst.notes)
+    if len(segments) > 1:
+        notes.insert(0, f"worst of {len(judged)} {_segment_word(req)} (at t = {_t(segments[worst_i])} s)")
+    if len(judged) < len(segments):
+        notes.append(f"{len(segments) - len(judged)} of {len(segments)} {_segment_word(req)} could not be judged "
+                     f"({next(m.reason for m in measures if m.value is None)})")
+    if cut:
+        notes.append(cut)
+    if scope_note:
+        notes.append(scope_note)
+    return verdict("measured", worst.value, note="; ".join(notes), evidence=evidence, lower_bound=worst.lower_bound, limit=limit)
 
 
-def _settling(req: SettlingTime, signals: Signals, t_s, values, verdict) -> Verdict:
-    events = [e for e in signals.events_of(req.trigger) if req.signal in e.steps]
-    if not events:
-        return verdict(UNTESTED, note=f"no {req.trigger} event with a step in {req.signal!r} occurred in the run")
-    worst, windows, bands, settled_all, unjudged = None, [], [], True, []
-    limit_s = to_si(req.limit.value, req.limit.unit)
-    # a window ends where the signal's command next changes (the next event of any kind with a
-    # step in it, e.g. a target adjustment before the next target change), or at the run's end
-    changes = sorted(e.time_s for e in signals.events if req.signal in e.steps)
-    for event in events:
-        # (a window that ends at a change ends just before it: that sample already has the new command)
-        t_end = next((t - 1e-6 for t in changes if t > event.time_s + 1e-9), float(t_s[-1]))
-        band = req.band_fraction * event.steps[req.signal]
-        result = metrics.settling_time(t_s, values, event.time_s, t_end, band)
-        windows.append((event.time_s, t_end))
-        bands.append(band)
-        if not result.settled and result.time_s < limit_s:
-            # neither settled nor past the limit when the window closed (the run ended, or the
-            # command changed): this event cannot be judged either way
-            unjudged.append(event.time_s)
-            continue
-        if not result.settled:
-            settled_all = False
-        if worst is None or result.time_s > worst:
-            worst, worst_window = result.time_s, len(windows) - 1
-    evidence = {"windows": windows, "bands": bands, "settled": settled_all}
-    if worst is not None:
-        evidence["worst_window"] = worst_window
-    if worst is None:
-        return verdict(
-            UNTESTED,
-            note=f"no {req.trigger} could be judged: each window closed (the run ended or the command changed) "
-                 f"before the signal settled or {req.limit.value:g} {req.limit.unit} elapsed (at {_times(unjudged)} s)",
-            evidence=evidence,
-        )
-    notes = [] if settled_all else ["not settled within the observed window: the value is a lower bound"]
-    if unjudged:
-        notes.append(f"{len(unjudged)} of {len(events)} {req.trigger} events not judged: their window closed before "
-                     f"the signal settled or the limit elapsed (at {_times(unjudged)} s)")
-    note = "; ".join(notes)
-    return verdict("measured", worst, note=note, evidence=evidence, lower_bound=not settled_all)
+def _select(req: Requirement, raw: np.ndarray, magnitude: bool) -> np.ndarray:
+    """The values a metric sees: one component, or for vectors the norm (reduce: norm) or the
+    largest |component| (max_abs); |x| for a scalar. Metrics of change keep the components."""
+    if raw.ndim > 2:
+        raw = raw.reshape(raw.shape[0], -1)
+    if req.component is not None:
+        raw = raw[:, req.component]
+    if not magnitude:
+        return raw
+    if raw.ndim == 1:
+        return np.abs(raw)
+    return np.linalg.norm(raw, axis=1) if req.reduce == "norm" else np.max(np.abs(raw), axis=1)
 
 
-def _times(times: list[float]) -> str:
-    """The first few times of a list, for a note."""
-    shown = ", ".join(f"{t:g}" for t in times[:5])
-    return shown + (f", ... ({len(times)} in all)" if len(times) > 5 else "")
+def _limit(req: Requirement, signals: Signals, member: int) -> tuple[float, float]:
+    """(limit SI, limit in its unit); a budget is measured from the run (verify.windows)."""
+    if not isinstance(req.limit, Budget):
+        return req.limit.si, req.limit.value
+    budget = orbit_period_s(signals)
+    for term in req.limit.minus:
+        budget -= longest_eclipse_s(signals) if term == "longest_eclipse" else observation_duration_s(signals, member)
+    return budget, from_si(budget, req.limit.unit)
+
+
+def _segments(req: Requirement, signals: Signals, member: int, x, mask, limit_si) -> tuple[list[Segment], str]:
+    """The segments the metric is computed on, and a note on response windows the run cut short."""
+    t = signals.t_s
+    events = signals.events_for(member)
+    changes = sorted(e.time_s for e in events if req.signal in e.steps)
+    trigger = req.trigger
+    triggers = [] if trigger is None else [e for e in events if e.kind == trigger.upon]
+    in_mask = lambda e, m: bool(m[min(sample_at(t, e.time_s), t.size - 1)]) and e.time_s <= t[-1] + 1e-9  # noqa: E731
+
+    def segment(m, evs):
+        return Segment(t, x, m, evs, changes, req.signal, limit_si, "" if trigger is None else trigger.upon)
+
+    if trigger is not None and trigger.for_ is not None:
+        # each trigger's response window [t + after, t + after + for], inside the scope
+        delay = 0.0 if trigger.after is None else trigger.after.si
+        length = trigger.for_.si
+        segments, cut = [], []
+        for e in triggers:
+            if not in_mask(e, mask):
+                continue
+            start, end = e.time_s + delay, e.time_s + delay + length
+            if end > t[-1] + 1e-9:
+                cut.append(e.time_s)
+                continue
+            segments.append(segment(mask & (t >= start - 1e-9) & (t <= end + 1e-9), []))
+        note = f"{len(cut)} {trigger.upon} response window(s) ran past the run's end and were left out (at {', '.join(f'{c:g}' for c in cut[:5])} s)" if cut else ""
+        return segments, note
+    parts = [mask & orbit for orbit in orbit_masks(signals)] if req.scope.per_orbit else [mask]
+    return [segment(m, [e for e in triggers if in_mask(e, m)]) for m in parts], ""
+
+
+def _no_segment_reason(req: Requirement) -> str:
+    if req.scope.per_orbit:
+        return "the run holds no complete orbit"
+    return f"no {req.trigger.upon} event occurred in the window" if req.trigger is not None else "the window is empty"
+
+
+def _segment_word(req: Requirement) -> str:
+    if req.trigger is not None and req.trigger.for_ is not None:
+        return f"{req.trigger.upon} response windows"
+    return "orbits" if req.scope.per_orbit else "windows"
+
+
+def _t(seg: Segment) -> str:
+    spans = intervals(seg.t_s, seg.mask)
+    return f"{spans[0][0]:g}" if spans else "-"
+
+
+def _merged(overlays: list[dict]) -> dict:
+    """The segments' overlays in one: lists concatenated, the first of anything else."""
+    out: dict = {}
+    for o in overlays:
+        for k, v in o.items():
+            if isinstance(v, list):
+                out.setdefault(k, []).extend(v)
+            else:
+                out.setdefault(k, v)
+    return out

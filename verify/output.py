@@ -21,7 +21,7 @@ _cleaned: set[Path] = set()
 
 
 class OutputDirError(Exception):
-    """--out names a place the run cannot write to."""
+    """--out or --report names a place the run cannot write to."""
 
 
 def check_output_dir(out: Path) -> None:
@@ -35,6 +35,24 @@ def check_output_dir(out: Path) -> None:
         probe.unlink()
     except OSError as exc:
         raise OutputDirError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
+
+
+def safe_name(name: str) -> str:
+    """``name`` usable as a file name: characters other than alphanumerics and ._- become _."""
+    return "".join(c if c.isalnum() or c in "._-" else "_" for c in name)
+
+
+def check_output_file(path: Path, option: str) -> None:
+    """Prove ``path`` can be written (its directory created if needed), before anything flies."""
+    if path.is_dir():
+        raise OutputDirError(f"{option} {path}: is a directory; expected a file name")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        probe = _temp_name(path)
+        _create(probe)
+        probe.unlink()
+    except OSError as exc:
+        raise OutputDirError(f"{option} {path}: cannot write there ({exc.strerror or exc})") from None
 
 
 def write_bytes(path: Path, data: bytes) -> None:

@@ -1,22 +1,31 @@
-"""Requirement file schema (pydantic v2): what a requirement may say and how it is measured.
+"""Requirement file schema (pydantic v2): what a requirement may say; docs/requirements-language.md
+gives the meaning of every construct.
 
-A requirement names a recorded signal (adcs.signals), a metric that reduces it to one number
-over a window or after a trigger, a comparison and a limit with its unit. Metrics of this
-version: ``settling_time`` (2 % settling after each trigger, worst case), ``max`` and ``rms``
-over a time window. The limit's unit must measure the signal's quantity (deg for a rad signal).
+A requirement is prose (``id``, ``text`` as written, ``applies_to``, ``source``, ``rationale``)
+and a checkable part, read as a structured sentence:
+
+    [scope: while CONDITIONS, after EVENT, from/to, per orbit]
+    [trigger: upon EVENT [after N] [for N]]
+    SIGNAL [component | reduce] METRIC COMPARISON LIMIT
+
+The metric is one entry of :data:`verify.metrics.METRICS`; its schema is the ``type``-
+discriminated union :data:`Metric` below (adding a metric: one model here, one function there).
 """
 
 from __future__ import annotations
 
 from typing import Annotated, Literal, Union
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 
 from adcs.config.loader import ConfigModel as Strict, FieldError  # unknown keys, non-finite numbers refused
-from adcs.config.units import UNITS, si_unit
+from adcs.config.units import UNITS, si_unit, to_si
+
+#: conditions a scope may hold ``while`` (verify.windows.condition_mask gives their samples)
+CONDITIONS = ("sunlit", "eclipse", "umbra", "penumbra", "observing", "mode_detumble", "mode_passive", "mode_active")
 
 
-class Limit(Strict):
+class Quantity(Strict):
     value: float
     unit: str = Field(description="one of adcs.config.units.UNITS")
 
@@ -27,55 +36,190 @@ class Limit(Strict):
             raise ValueError(f"unknown unit {unit!r}; expected one of {', '.join(repr(u) for u in UNITS)}")
         return unit
 
+    @property
+    def si(self) -> float:
+        return to_si(self.value, self.unit)
 
-class Window(Strict):
-    """[start_s, end_s] of the run; end_s absent means the end of the run."""
 
-    start_s: float = Field(0.0, ge=0)
-    end_s: float | None = Field(None, gt=0)
-
+class Duration(Quantity):
     @model_validator(mode="after")
-    def _ordered(self):
-        if self.end_s is not None and self.end_s <= self.start_s:
-            raise FieldError(("end_s",), f"end_s={self.end_s:g} must be after start_s={self.start_s:g}")
+    def _time(self):
+        if si_unit(self.unit) != "s":
+            raise FieldError(("unit",), f"expected a time unit (s, min), got {self.unit!r}")
+        if self.value <= 0:
+            raise FieldError(("value",), f"a duration must be positive, got {self.value:g}")
         return self
 
 
-class _Common(Strict):
-    id: str = Field(min_length=1)
-    text: str
-    applies_to: list[str] = Field(min_length=1, description="spacecraft names (scenario spacecraft.name)")
-    signal: str = Field(description="name of a recorded signal, e.g. pointing_error_thruster")
-    comparison: Literal["<=", "<", ">=", ">"] = "<="
-    limit: Limit
+class Budget(Strict):
+    """A time limit derived from the run: the orbit period less the longest eclipse less the
+    longest observation (AC.13), each measured from the run's signals and events."""
+
+    from_: Literal["orbit_period"] = Field(alias="from")
+    minus: list[Literal["longest_eclipse", "observation_duration"]] = Field(default_factory=list)
+    unit: Literal["s", "min"] = "min"
 
 
-class SettlingTime(_Common):
-    """Time after each trigger after which |signal| stays within band_fraction of the step the
-    trigger commands (e.g. 2 % of the slew angle); the worst trigger is the measured value."""
+class AfterEvent(Strict):
+    event: str = Field(description="event kind, e.g. mode_active, eclipse_exit")
+    delay: Quantity | None = None
 
-    metric: Literal["settling_time"]
-    trigger: Literal["target_change"] = "target_change"
-    band_fraction: float = Field(0.02, gt=0, lt=1)
 
-    @field_validator("limit")
+class Scope(Strict):
+    """Where the requirement is judged; every part narrows the run (they all must hold)."""
+
+    while_: list[str] = Field(default_factory=list, alias="while", description=f"conditions, of {CONDITIONS}")
+    after: AfterEvent | None = None
+    from_s: float = Field(0.0, ge=0)
+    to_s: float | None = Field(None, ge=0)
+    per_orbit: bool = Field(False, description="judge each complete orbit of the window on its own")
+
+    @field_validator("while_")
     @classmethod
-    def _time_limit(cls, limit):
-        if si_unit(limit.unit) != "s":
-            raise ValueError(f"a settling time limit needs a time unit (s, min), got {limit.unit!r}")
-        if limit.value <= 0:
-            raise FieldError(("value",), f"a settling time limit must be positive, got {limit.value:g}")
-        return limit
+    def _known_conditions(cls, conditions):
+        for c in conditions:
+            if c not in CONDITIONS:
+                raise ValueError(f"unknown condition {c!r}; expected one of {', '.join(CONDITIONS)}")
+        return conditions
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if self.to_s is not None and self.to_s < self.from_s:
+            raise FieldError(("to_s",), f"to_s={self.to_s:g} must not be before from_s={self.from_s:g}")
+        return self
 
 
-class WindowMetric(_Common):
-    """max or RMS of |signal| (vector signals: of their norm) over a window of the run."""
+class Trigger(Strict):
+    """``upon`` each event of a kind; a response window ``after`` a delay and ``for`` a duration."""
 
-    metric: Literal["max", "rms"]
-    window: Window = Window()
+    upon: str = Field(description="event kind, e.g. target_change, thruster_firing, observation_start")
+    after: Duration | None = None
+    for_: Duration | None = Field(None, alias="for")
 
 
-Requirement = Annotated[Union[SettlingTime, WindowMetric], Field(discriminator="metric")]
+# --- metrics: one model per entry of verify.metrics.METRICS -------------------------------------
+class _Magnitude(Strict):
+    """Metrics of |signal| (vector signals: the norm, or the largest |component| with reduce: max_abs)."""
+
+
+class Max(_Magnitude):
+    type: Literal["max"]
+
+
+class Min(_Magnitude):
+    type: Literal["min"]
+
+
+class Mean(_Magnitude):
+    type: Literal["mean"]
+
+
+class Rms(_Magnitude):
+    type: Literal["rms"]
+
+
+class Percentile(_Magnitude):
+    type: Literal["percentile"]
+    q: float = Field(gt=0, lt=100, description="percent")
+
+
+class FractionWithin(_Magnitude):
+    """Fraction of the window's samples where |signal| <= bound; with a trigger (and no ``for``),
+    of the trigger's events."""
+
+    type: Literal["fraction_within"]
+    bound: Quantity
+
+
+class AtEvents(_Magnitude):
+    """|signal| at each trigger event, reduced over the events."""
+
+    type: Literal["at_events"]
+    reduce: Literal["rms", "max", "mean"] = "rms"
+
+
+class SettlingTime(_Magnitude):
+    """Time after each trigger after which |signal| stays within the band until the command next
+    changes: band_fraction of the commanded step (2 %), or an absolute band."""
+
+    type: Literal["settling_time"]
+    band_fraction: float | None = Field(None, gt=0, lt=1)
+    band: Quantity | None = None
+
+    @model_validator(mode="after")
+    def _one_band(self):
+        if (self.band_fraction is None) == (self.band is None):
+            raise FieldError(("band_fraction",), "give exactly one of band_fraction (of the step, e.g. 0.02) or band (absolute)")
+        return self
+
+
+class LockDuration(_Magnitude):
+    """The longest continuous interval of the window with |signal| <= bound."""
+
+    type: Literal["lock_duration"]
+    bound: Quantity
+
+
+class Stability(Strict):
+    """The largest change of the signal over any interval of the stated length inside the window:
+    peak-to-peak (vector signals: the largest over components) or standard deviation (vector:
+    sqrt of the summed variances)."""
+
+    type: Literal["stability"]
+    measure: Literal["peak_to_peak", "std"] = "peak_to_peak"
+    interval: Duration
+
+
+Metric = Annotated[
+    Union[Max, Min, Mean, Rms, Percentile, FractionWithin, AtEvents, SettlingTime, LockDuration, Stability],
+    Field(discriminator="type"),
+]
+
+#: metrics that are judged per trigger event (a trigger is required, and ``for`` is not allowed)
+EVENT_METRICS = ("at_events", "settling_time")
+
+
+class Requirement(Strict):
+    id: str = Field(min_length=1)
+    text: str = Field(description="the requirement as written in its source")
+    applies_to: list[str] = Field(min_length=1, description="spacecraft names (scenario spacecraft.name)")
+    source: str = ""
+    rationale: str = Field("", description="how the text is read into the checkable part")
+    signal: str = Field(description="a recorded channel (docs/signals.md)")
+    component: int | None = Field(None, ge=0, description="one element of a vector signal")
+    reduce: Literal["norm", "max_abs"] = "norm"
+    scope: Scope = Scope()
+    trigger: Trigger | None = None
+    metric: Metric
+    comparison: Literal["<=", "<", ">=", ">"] = "<="
+    limit: Annotated[Union[Annotated[Quantity, Tag("quantity")], Annotated[Budget, Tag("budget")]],
+                     Discriminator(lambda v: "budget" if isinstance(v, Budget) or (isinstance(v, dict) and "from" in v) else "quantity")]
+
+    @field_validator("metric", mode="before")
+    @classmethod
+    def _shorthand(cls, metric):
+        """``metric: rms`` is ``metric: {type: rms}``."""
+        return {"type": metric} if isinstance(metric, str) else metric
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        kind = self.metric.type
+        if kind in EVENT_METRICS:
+            if self.trigger is None:
+                raise FieldError(("metric", "type"), f"{kind} is judged per event: it needs a trigger (e.g. trigger: {{upon: target_change}})")
+            if self.trigger.for_ is not None or self.trigger.after is not None:
+                raise FieldError(("trigger",), f"{kind} is judged at (or from) each event: trigger 'after' and 'for' do not apply")
+        if kind not in EVENT_METRICS + ("fraction_within",) and self.trigger is not None and self.trigger.for_ is None:
+            raise FieldError(("trigger",), f"with a trigger, {kind} is computed over each event's response window: give its length (for: {{value: 15, unit: min}})")
+        if isinstance(self.limit, Budget) and kind not in ("settling_time", "lock_duration"):
+            raise FieldError(("limit",), f"a time budget limits a time: metric {kind} does not measure one")
+        if kind in ("settling_time",) and isinstance(self.limit, Quantity) and self.limit.value <= 0:
+            raise FieldError(("limit", "value"), f"a settling time limit must be positive, got {self.limit.value:g}")
+        return self
+
+    @property
+    def limit_unit(self) -> str:
+        return self.limit.unit
 
 
 class RequirementFile(Strict):
@@ -90,3 +234,38 @@ class RequirementFile(Strict):
                 raise ValueError(f"requirement id {r.id!r} appears twice")
             seen.add(r.id)
         return reqs
+
+
+def statement(req: Requirement) -> str:
+    """The requirement's checkable part as one structured sentence (docs/requirements-language.md):
+    "[while C,] [after E,] [per orbit,] [upon E [after N] [for N],] the METRIC of SIGNAL <= LIMIT"."""
+    from verify.metrics import METRICS
+
+    parts = []
+    s = req.scope
+    if s.from_s or s.to_s is not None:
+        parts.append(f"from {s.from_s:g} s" + (f" to {s.to_s:g} s" if s.to_s is not None else ""))
+    if s.while_:
+        parts.append("while " + " and ".join(s.while_))
+    if s.after is not None:
+        parts.append(f"after {s.after.event}" + (f" + {s.after.delay.value:g} {s.after.delay.unit}" if s.after.delay else ""))
+    if s.per_orbit:
+        parts.append("in each orbit")
+    if req.trigger is not None:
+        t = req.trigger
+        words = f"upon each {t.upon}"
+        if t.after is not None:
+            words += f", after {t.after.value:g} {t.after.unit}"
+        if t.for_ is not None:
+            words += f", for {t.for_.value:g} {t.for_.unit}"
+        parts.append(words)
+    signal = req.signal + (f"[{req.component}]" if req.component is not None else "")
+    if METRICS[req.metric.type].magnitude:
+        signal = f"|{signal}|" if req.reduce == "norm" else f"max |{signal}_i|"
+    if isinstance(req.limit, Budget):
+        terms = " - ".join(["the orbit period"] + [t.replace("_", " ") for t in req.limit.minus])
+        limit = f"({terms}) in {req.limit.unit}"
+    else:
+        limit = f"{req.limit.value:g} {req.limit.unit}"
+    sentence = f"{METRICS[req.metric.type].phrase(req.metric)} {signal} {req.comparison} {limit}"
+    return ", ".join(parts + [sentence]) if parts else sentence

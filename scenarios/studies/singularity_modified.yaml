@@ -22,7 +22,7 @@ spacecraft:
       # ASSUMPTION: the source gives no maximum torque or speed. 2 mN m and 6000 rpm
       # (5.16e-5 kg m^2 x 628 rad/s = 32 mN m s) are typical of a 30 mN m s nanosatellite wheel.
       max_torque_mn_m: 2.0
-      max_speed_rpm: 6000
+      max_speed_rpm: 6000               # ASSUMPTION (above)
       bias_speed_rad_s: 25.0            # CanX-4&5 bias (reference sections 1 and 7)
       # ASSUMPTION: the source gives the coast-down method, not B; 1e-7 N m s/rad gives a
       # coast-down time constant J/B of 516 s.

@@ -14,7 +14,7 @@ from verify.report.matrix import describe
 def junit_document(runs: list[dict]) -> bytes:
     suites = ET.Element("testsuites", name="adcs-verify")
     for run in runs:
-        verdicts = run["verdicts"]
+        verdicts = [r.aggregate() for r in run["results"]]
         suite = ET.SubElement(
             suites,
             "testsuite",

@@ -1,8 +1,12 @@
-"""The terminal pass/fail matrix: requirements x scenarios, verdict, value and margin per cell."""
+"""The pass/fail matrix: requirements x scenarios, verdict, value and margin per cell; as text
+for the terminal (coloured there) or as a Markdown table for pasting into a review."""
 
 from __future__ import annotations
 
-from verify.verdicts import Verdict
+from verify.verdicts import BatchVerdict, Verdict
+
+_ANSI = {"pass": "\033[32m", "fail": "\033[31m", "untested": "\033[33m", "error": "\033[35m"}
+_RESET = "\033[0m"
 
 
 def _num(x: float | None) -> str:
@@ -11,31 +15,70 @@ def _num(x: float | None) -> str:
 
 def describe(v: Verdict) -> str:
     """One line: verdict, value against the limit, margin."""
-    text = f"{v.verdict.upper()}: {v.signal} = {_num(v.value)} {v.unit} (limit {v.comparison} {v.limit:g} {v.unit}, margin {_num(v.margin)} {v.unit})"
+    text = f"{v.verdict.upper()}: {v.signal} = {_num(v.value)} {v.unit} (limit {v.comparison} {v.limit:.4g} {v.unit}, margin {_num(v.margin)} {v.unit})"
     return f"{text}; {v.note}" if v.note else text
 
 
-def matrix_text(runs: list[dict]) -> str:
-    """Rows: requirement ids; columns: scenarios; cells 'PASS 42 s (+8)'. Notes below."""
+def cell(result: BatchVerdict) -> str:
+    """'PASS 31 s (+19)', with 'k/N' passed for a batch (value and margin: the worst member's)."""
+    v = result.aggregate()
+    margin = "" if v.margin is None else f" ({v.margin:+.3g})"
+    batch = f" {result.n_passed}/{len(result.members)}" if len(result.members) > 1 else ""
+    return f"{v.verdict.upper()} {_num(v.value)} {v.unit}{margin}{batch}"
+
+
+def _table(runs: list[dict]) -> tuple[list[str], list[list[tuple[str, str | None]]]]:
+    """Headers and rows of (text, verdict) cells."""
     ids = []
     for run in runs:
-        ids += [v.id for v in run["verdicts"] if v.id not in ids]
+        ids += [r.members[0].id for r in run["results"] if r.members[0].id not in ids]
     headers = ["requirement"] + [run["name"] for run in runs]
     rows = []
     for rid in ids:
-        row = [rid]
+        row = [(rid, None)]
         for run in runs:
-            v = next((v for v in run["verdicts"] if v.id == rid), None)
-            if v is None:
-                row.append("n/a")
-            else:
-                margin = "" if v.margin is None else f" ({v.margin:+.3g})"
-                row.append(f"{v.verdict.upper()} {_num(v.value)} {v.unit}{margin}")
+            r = next((r for r in run["results"] if r.members[0].id == rid), None)
+            row.append(("n/a", None) if r is None else (cell(r), r.verdict))
         rows.append(row)
-    widths = [max(len(r[i]) for r in [headers] + rows) for i in range(len(headers))]
-    line = lambda r: "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip()
-    out = [line(headers), line(["-" * w for w in widths])] + [line(r) for r in rows]
-    notes = [f"  {run['name']} {v.id}: {v.note}" for run in runs for v in run["verdicts"] if v.note]
+    return headers, rows
+
+
+def _notes(runs: list[dict]) -> list[str]:
+    return [f"{run['name']} {r.members[0].id}: {r.aggregate().note}" for run in runs for r in run["results"] if r.aggregate().note]
+
+
+def matrix_text(runs: list[dict], *, colour: bool = False) -> str:
+    """Rows: requirement ids; columns: scenarios; notes below. ``colour``: ANSI colours by verdict."""
+    headers, rows = _table(runs)
+    widths = [max(len(c) for c in [h] + [r[i][0] for r in rows]) for i, h in enumerate(headers)]
+
+    def paint(text, verdict, width):
+        padded = text.ljust(width)
+        return f"{_ANSI[verdict]}{padded}{_RESET}" if colour and verdict else padded
+
+    line = lambda cells: "  ".join(paint(t, v, w) for (t, v), w in zip(cells, widths)).rstrip()  # noqa: E731
+    out = [line([(h, None) for h in headers]), line([("-" * w, None) for w in widths])] + [line(r) for r in rows]
+    notes = _notes(runs)
     if notes:
-        out += ["", "notes:"] + notes
+        out += ["", "notes:"] + [f"  {n}" for n in notes]
+    return "\n".join(out)
+
+
+def markdown_matrix(runs: list[dict]) -> str:
+    """The matrix as a Markdown table (verdicts in bold), each requirement's statement and the
+    notes below it."""
+    headers, rows = _table(runs)
+    esc = lambda s: s.replace("|", "\\|")  # noqa: E731
+    out = ["| " + " | ".join(esc(h) for h in headers) + " |", "|" + "---|" * len(headers)]
+    for row in rows:
+        cells = [esc(row[0][0])] + [esc(t) if v is None else "**" + esc(t).replace(" ", "** ", 1) for t, v in row[1:]]
+        out.append("| " + " | ".join(cells) + " |")
+    statements = {}
+    for run in runs:
+        for r in run["results"]:
+            statements.setdefault(r.members[0].id, (r.members[0].text, r.members[0].statement))
+    out += ["", "Requirements:", ""] + [f"- **{rid}**: {esc(text.strip())} Checked as: `{st}`." for rid, (text, st) in statements.items()]
+    notes = _notes(runs)
+    if notes:
+        out += ["", "Notes:", ""] + [f"- {esc(n)}" for n in notes]
     return "\n".join(out)

@@ -1,4 +1,5 @@
-"""One PNG per evaluated requirement: the signal, the limit, the evaluation window(s)."""
+"""Plots of a run: the evidence of each requirement (from its description), and the standard
+run plots (environment, sensors, estimation). ``path`` may be a file name or a binary stream."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from adcs.config.units import from_si, to_si  # noqa: E402
+from adcs.config.units import from_si  # noqa: E402
 from adcs.signals import Signals  # noqa: E402
 from verify.verdicts import Verdict  # noqa: E402
 
@@ -19,75 +20,124 @@ DISPLAY_UNIT = {"rad": "deg", "rad/s": "deg/s", "N m": "mN m", "N m s": "mN m s"
 COLOURS = {"pass": "tab:green", "fail": "tab:red", "untested": "tab:orange", "error": "tab:purple"}
 
 
-def plot_requirement(v: Verdict, signals: Signals, path: Path, *, scenario_name: str, member: int = 0) -> Path:
-    """Write the evidence plot of verdict ``v`` to ``path`` and return it."""
-    fig, ax = plt.subplots(figsize=(9, 4.8), layout="constrained")
+def plot_requirement(v: Verdict, signals: Signals, path, *, scenario_name: str) -> None:
+    """The evidence of verdict ``v`` (of member ``v.member``) from its description alone
+    (verify.evaluate puts it in ``v.evidence``, the metric its ``overlays``): the signal the
+    metric saw over time, the scope shaded and the judged segment darker, eclipses, trigger
+    events, the limit (a level of the signal), the metric's bound or bands, deadlines, spans and
+    per-event markers, the worst point annotated; a histogram of per-event values beside it."""
+    ev = v.evidence
+    per_event = ev.get("per_event", [])
+    wide = len(per_event) >= 3
+    fig = plt.figure(figsize=(12 if wide else 9.5, 5.2), layout="constrained")
+    grid = fig.add_gridspec(1, 2 if wide else 1, width_ratios=[3, 1] if wide else [1])
+    ax = fig.add_subplot(grid[0, 0])
     title = f"{scenario_name} - {v.id}: {v.verdict.upper()}"
     if v.value is not None:
-        title += f"  ({v.signal} = {v.value:.4g} {v.unit}, limit {v.comparison} {v.limit:g} {v.unit}, margin {v.margin:+.3g} {v.unit})"
-    ax.set_title(title, fontsize=10, color=COLOURS[v.verdict])
-    fig.suptitle(v.text, fontsize=9, style="italic")
-    if v.signal in signals:
-        channel = signals.channels[v.signal]
-        unit = DISPLAY_UNIT.get(channel.unit, channel.unit)
-        y = from_si(np.asarray(channel.values[member], dtype=float), unit)
-        if y.ndim > 1:
-            y = np.linalg.norm(y.reshape(y.shape[0], -1), axis=1)
-        ax.plot(signals.t_s, y, color="tab:blue", lw=1.4, label=f"{v.signal} [{unit}]")
-        ax.set_ylabel(f"{v.signal} [{unit}]")
-        windows = v.evidence.get("windows", [])
-        for i, (start, end) in enumerate(windows):
-            ax.axvspan(start, end, color="0.9", zorder=0, label="evaluation window" if i == 0 else None)
-        if "bands" in v.evidence:  # settling: band, trigger, deadline, settled point
-            limit_s = to_si(v.limit, v.unit)
-            many = len(windows) > 3 and "worst_window" in v.evidence
-            labelled = v.evidence["worst_window"] if many else 0  # the window the axes frame
-            for i, ((start, end), band) in enumerate(zip(windows, v.evidence["bands"])):
-                b = from_si(band, unit)
-                ax.hlines(b, start, end, colors="tab:green", linestyles="--", label=f"settling band (+/-{b:.3g} {unit})" if i == labelled else None)
-                ax.axvline(start, color="k", lw=0.8, ls=":", label="trigger" if i == labelled else None)
-                ax.axvline(start + limit_s, color="tab:red", lw=1.0, ls="--", label=f"limit ({v.limit:g} {v.unit} after trigger)" if i == labelled else None)
-            if v.value is not None and v.evidence.get("settled", False) and len(windows) == 1:
-                t_set = windows[0][0] + to_si(v.value, v.unit)
-                ax.axvline(t_set, color="tab:green", lw=1.0, label=f"settled at +{v.value:.4g} {v.unit}")
-            if windows:
-                # frame the triggers: a little before the first, three limits after the last; with
-                # more than three, the worst one (a run of many slews is unreadable whole)
-                first, last = windows[0], windows[-1]
-                if many:
-                    first = last = windows[v.evidence["worst_window"]]
-                t_lo = max(float(signals.t_s[0]), first[0] - 0.3 * limit_s)
-                t_hi = min(last[1], last[0] + 3.0 * limit_s)
-                ax.set_xlim(t_lo, t_hi)
-                if many:
-                    ax.text(0.99, 0.02, f"the worst of {len(windows)} windows (trigger at t = {first[0]:g} s)", ha="right",
-                            va="bottom", transform=ax.transAxes, fontsize=8, color="0.3")
-                elif t_hi < windows[-1][1]:
-                    ax.text(0.99, 0.02, f"evaluated to t = {windows[-1][1]:.0f} s (axis cut)", ha="right",
-                            va="bottom", transform=ax.transAxes, fontsize=8, color="0.3")
-                shown = (signals.t_s >= t_lo) & (signals.t_s <= t_hi)
-                peak = max(float(np.max(y[shown])), from_si(max(v.evidence["bands"]), unit) * 5)
-                ax.set_ylim(bottom=0, top=peak * 1.05)
-                inset = ax.inset_axes([0.55, 0.35, 0.42, 0.35])
-                inset.plot(signals.t_s, y, color="tab:blue", lw=1.2)
-                for (start, end), band in zip(windows, v.evidence["bands"]):
-                    inset.hlines(from_si(band, unit), start, end, colors="tab:green", linestyles="--")
-                    inset.axvline(start + limit_s, color="tab:red", lw=1.0, ls="--")
-                inset.set_ylim(0, 3 * from_si(max(v.evidence["bands"]), unit))
-                inset.set_xlim(t_lo, t_hi)
-                inset.set_title("zoom on the band", fontsize=8)
-                inset.tick_params(labelsize=7)
-        elif v.value is not None:
-            ax.axhline(from_si(to_si(v.limit, v.unit), unit), color="tab:red", ls="--", label=f"limit {v.limit:g} {v.unit}")
-    else:
+        title += f"  (value {v.value:.4g} {v.unit}, limit {v.comparison} {v.limit:.4g} {v.unit}, margin {v.margin:+.3g} {v.unit})"
+    if signals.n_members > 1:
+        title += f"  member {v.member}"
+    ax.set_title(title, fontsize=9.5, color=COLOURS[v.verdict])
+    fig.suptitle(f"{v.text}\n{v.statement}", fontsize=8.5, style="italic")
+    if "series_si" not in ev:
         ax.text(0.5, 0.5, v.note or "no signal", ha="center", va="center", transform=ax.transAxes, wrap=True)
+        ax.set_axis_off()
+        fig.savefig(path, dpi=110, format="png")
+        plt.close(fig)
+        return
+    t = signals.t_s
+    unit = _display_unit(v, ev)
+    y = from_si(np.asarray(ev["series_si"], dtype=float), unit)
+    if y.ndim == 1:
+        ax.plot(t, y, color="tab:blue", lw=1.2, label=f"{v.signal} [{unit}]")
+    else:
+        for j in range(y.shape[1]):
+            ax.plot(t, y[:, j], lw=1.0, label=f"{v.signal}[{j}] [{unit}]")
+    ax.set_ylabel(f"{v.signal} [{unit}]")
+    scope = ev.get("scope", [])
+    if scope != [(float(t[0]), float(t[-1]))]:  # shade the scope unless it is the whole run
+        for i, (a, b) in enumerate(scope):
+            ax.axvspan(a, b, color="0.92", zorder=0, lw=0, label="scope" if i == 0 else None)
+    worst_seg = ev.get("worst_segment")
+    segments = ev.get("segments", [])
+    if worst_seg is not None and len(segments) > 1:
+        for i, (a, b) in enumerate(segments[worst_seg]):
+            ax.axvspan(a, b, color="0.8", zorder=0, lw=0, label="worst segment" if i == 0 else None)
+    if "sunlit_fraction" in signals:
+        _shade_eclipses(ax, t, signals["sunlit_fraction"][0])
+    triggers = ev.get("triggers", [])
+    for i, tt in enumerate(triggers[:200]):
+        ax.axvline(tt, color="k", lw=0.6, ls=":", label="trigger" if i == 0 else None)
+    o = ev.get("overlays", {})
+    if ev.get("level") and ev.get("metric_unit") == "signal":
+        ax.axhline(from_si(ev["limit_si"], unit), color="tab:red", ls="--", lw=1.2, label=f"limit {v.limit:.4g} {v.unit}")
+    if "bound" in o:
+        ax.axhline(from_si(o["bound"], unit), color="tab:green", ls="--", lw=1.2, label=f"bound {from_si(o['bound'], unit):.3g} {unit}")
+    for i, (band, a, b) in enumerate(o.get("bands", [])):
+        ax.hlines(from_si(band, unit), a, b, colors="tab:green", linestyles="--", label="settling band" if i == 0 else None)
+    for i, (a, deadline) in enumerate(o.get("deadlines", [])):
+        ax.axvline(deadline, color="tab:red", lw=0.9, ls="--", label=f"limit ({v.limit:.4g} {v.unit} after trigger)" if i == 0 else None)
+    for i, (a, b) in enumerate(o.get("spans", [])):
+        ax.axvspan(a, b, color="tab:orange", alpha=0.25, lw=0, label="worst interval" if i == 0 else None)
+    if o.get("markers"):
+        mt, mv = zip(*o["markers"])
+        ax.plot(mt, from_si(np.array(mv), unit), "o", ms=3.5, color="tab:red", label="value at each event")
+    for tm, label in o.get("marks", []):
+        ax.axvline(tm, color="tab:green", lw=1.1, label=label)
+    worst_t = ev.get("worst_time_s")
+    if worst_t is not None and "worst_value_si" in ev and not o.get("marks"):
+        wy = from_si(ev["worst_value_si"], unit)
+        ax.annotate(f"worst: {wy:.3g} {unit} at t = {worst_t:g} s", (worst_t, wy), xytext=(10, 14), textcoords="offset points",
+                    fontsize=8, arrowprops={"arrowstyle": "->", "lw": 0.8})
+        ax.plot([worst_t], [wy], "*", ms=10, color="tab:red")
+    windows = o.get("windows", [])
+    if len(windows) > 3 and worst_t is not None:
+        # many triggers: frame the worst (a guidance sequence of 90 slews is unreadable whole)
+        a, b = next((w for w in windows if w[0] == worst_t), windows[0])
+        lo, hi = max(float(t[0]), a - 0.3 * (b - a)), b
+        ax.set_xlim(lo, hi)
+        shown = (t >= lo) & (t <= hi)
+        if y.ndim == 1 and shown.any():
+            ax.set_ylim(0, float(np.nanmax(y[shown])) * 1.1 or 1.0)
+        ax.text(0.99, 0.02, f"the worst of {len(windows)} windows (trigger at t = {a:g} s)", ha="right", va="bottom",
+                transform=ax.transAxes, fontsize=8, color="0.3")
+    else:
+        ax.set_xlim(t[0], t[-1])
+    if o.get("bands") and y.ndim == 1:
+        band_top = from_si(max(b for b, _, _ in o["bands"]), unit)
+        inset = ax.inset_axes([0.55, 0.4, 0.42, 0.33])
+        inset.plot(t, y, color="tab:blue", lw=1.0)
+        for band, a, b in o["bands"]:
+            inset.hlines(from_si(band, unit), a, b, colors="tab:green", linestyles="--")
+        for _, deadline in o.get("deadlines", []):
+            inset.axvline(deadline, color="tab:red", lw=0.8, ls="--")
+        inset.set_ylim(0, 3 * band_top)
+        inset.set_xlim(*ax.get_xlim())
+        inset.set_title("zoom on the band", fontsize=7)
+        inset.tick_params(labelsize=7)
     ax.set_xlabel("time [s]")
     ax.grid(True, alpha=0.3)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(loc="upper left", fontsize=8)
-    fig.savefig(path, dpi=110)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), fontsize=7, ncol=5, frameon=False)
+    if wide:
+        hx = fig.add_subplot(grid[0, 1])
+        values = from_si(np.array([val for _, val in per_event]), v.unit)
+        hx.hist(values, bins=min(30, max(5, len(values) // 3)), color="tab:blue", alpha=0.8)
+        hx.axvline(v.limit, color="tab:red", ls="--", label=f"limit {v.limit:.4g} {v.unit}")
+        hx.set_xlabel(f"per event [{v.unit}]")
+        hx.set_ylabel("events")
+        hx.set_title(f"{len(values)} events", fontsize=9)
+        hx.legend(fontsize=7)
+        hx.grid(True, alpha=0.3)
+    fig.savefig(path, dpi=110, format="png")
     plt.close(fig)
-    return path
+
+
+def _display_unit(v: Verdict, ev: dict) -> str:
+    """The unit the signal is drawn in: the limit's when the limit is a level of the signal, else
+    the metric's bound or band unit, else the usual unit of the signal's quantity."""
+    if ev.get("metric_unit") == "signal":
+        return v.unit
+    return ev.get("bound_unit") or DISPLAY_UNIT.get(ev["signal_unit"], ev["signal_unit"])
 
 
 def _shade_eclipses(ax, t_s, sunlit, *, label=True):
@@ -152,7 +202,7 @@ def plot_environment(signals: Signals, path: Path, *, scenario_name: str, member
     ax_p.grid(True, which="both", alpha=0.3)
     if ax_p.get_legend_handles_labels()[0]:
         ax_p.legend(fontsize=8)
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, format="png")
     plt.close(fig)
     return path
 
@@ -220,7 +270,7 @@ def plot_sensors(signals: Signals, path: Path, *, scenario_name: str, member: in
     axes[-1, 0].set_xlabel("time [s]")
     axes[-1, 0].set_xlim(t[0], t[-1])
     fig.suptitle(f"{scenario_name}: sensors and actuators (member {member})", fontsize=10)
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, format="png")
     plt.close(fig)
     return path
 
@@ -270,6 +320,6 @@ def plot_estimation(signals: Signals, path: Path, *, scenario_name: str, member:
     axes[-1].set_xlabel("time [s]")
     axes[-1].set_xlim(t[0], t[-1])
     fig.suptitle(f"{scenario_name}: attitude determination (member {member})", fontsize=10)
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=100, format="png")
     plt.close(fig)
     return path

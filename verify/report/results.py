@@ -1,15 +1,25 @@
-"""results.json: the machine-readable record of a verification (keys are kept stable).
+"""results.json: the machine-readable record of a verification (keys are kept stable; new keys
+are added, never renamed).
 
-{"tool": {"name", "version"},
- "runs": [{"scenario", "scenario_sha256", "seed", "spacecraft",
-           "requirements": [{"id", "verdict", "value", "limit", "unit", "margin", ...}],
-           "findings": {"determination", "target", "slews", "firings"} (verify.report.findings)}]}
+{"tool": {"name", "version"}, "platform": {"python", "system", "machine"},
+ "runs": [{"name", "scenario", "scenario_sha256", "seed", "spacecraft", "members", "description",
+           "requirements": [{"id", "verdict", "value", "limit", "unit", "margin", "comparison",
+                             "signal", "note", "text", "margin_normalised", "metric", "statement",
+                             "rationale", "source", "requirement_file",
+                             "batch": {"members", "passed", "all_pass", "worst_member", "worst_margin"},
+                             "members": [{"member", "verdict", "value", "margin", "margin_normalised", "note"}]}],
+           "findings": {...} (verify.report.findings),
+           "controller_design": text or null,
+           "parameters": [{"path", "value", "assumption", "comment", "line"}] (with --out or --report)}]}
+The top-level fields of a requirement are the batch's: its verdict, and the worst member's
+value and margin (verify.verdicts.BatchVerdict).
 """
 
 from __future__ import annotations
 
 import json
 import math
+import platform
 
 
 def _finite(x):
@@ -25,24 +35,33 @@ def _finite_tree(x):
     return _finite(x)
 
 
+def _requirement(result, selected) -> dict:
+    req = selected.requirement
+    return result.to_dict() | {"rationale": req.rationale.strip(), "source": req.source, "requirement_file": str(selected.file)}
+
+
 def results_document(version: str, runs: list[dict]) -> dict:
-    """``runs``: dicts with scenario, scenario_sha256, seed, spacecraft and verdicts (Verdict)."""
-    return {
+    """``runs``: the run dicts of verify.cli.execute."""
+    return _finite_tree({
         "tool": {"name": "adcs-verify", "version": version},
+        "platform": {"python": platform.python_version(), "system": platform.platform(), "machine": platform.machine()},
         "runs": [
             {
+                "name": r["name"],
                 "scenario": r["scenario"],
                 "scenario_sha256": r["scenario_sha256"],
                 "seed": r["seed"],
                 "spacecraft": r["spacecraft"],
-                "requirements": [
-                    {k: _finite(v) for k, v in verdict.to_dict().items()} for verdict in r["verdicts"]
-                ],
-                "findings": _finite_tree(r.get("findings", {})),
+                "members": r["members"],
+                "description": r.get("description", ""),
+                "requirements": [_requirement(res, sel) for res, sel in zip(r["results"], r["selected"])],
+                "findings": r.get("findings", {}),
+                "controller_design": r.get("controller_design"),
+                "parameters": r.get("parameters", []),
             }
             for r in runs
         ],
-    }
+    })
 
 
 def dumps(document: dict) -> str:

@@ -1,0 +1,235 @@
+"""The design-review report: one self-contained HTML file (inline CSS, PNGs as data URIs, no script).
+
+Built from the results document (what results.json holds, verify/report/results.py) and the
+runs' figures: the requirement matrix first, then per run each requirement in full
+with its evidence figure, the traceability table, the standard run plots, the controller
+design, the scenario's assumptions and every effective parameter value.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+from html import escape
+
+from verify.output import safe_name
+
+#: the standard run plots, in report order, with their captions
+RUN_PLOTS = {
+    "attitude.png": "Attitude and pointing errors (linear, then logarithmic) and body rates; target changes dotted, "
+    "thruster firings red, eclipses shaded.",
+    "wheels.png": "Wheel speeds (rad/s and rpm), commanded and delivered wheel torques, and the availability of each fitted sensor.",
+    "sensors.png": "Each fitted sensor's reading against its truth, wheel speeds and tachometers, magnetorquer dipoles.",
+    "environment.png": "Disturbance torques over the run with eclipses shaded, |B| and altitude, ground track, pointing errors.",
+    "estimation.png": "The EKF against the truth: attitude and gyro-bias errors with 3-sigma bounds, NEES against its "
+    "chi-square band, the sensors the filter used.",
+}
+
+CSS = """
+body { font-family: "Helvetica Neue", Helvetica, Arial, sans-serif; max-width: 1100px; margin: 0 auto; padding: 1em 1.5em;
+       color: #222; line-height: 1.4; -webkit-print-color-adjust: exact; print-color-adjust: exact; }
+h1 { margin-bottom: 0.2em; } h2 { border-bottom: 2px solid #444; padding-bottom: 0.1em; margin-top: 1.6em; }
+h3 { margin-top: 1.4em; } h4 { margin: 1em 0 0.3em; }
+table { border-collapse: collapse; margin: 0.4em 0 1em; font-size: 0.92em; }
+th, td { border: 1px solid #999; padding: 0.25em 0.5em; text-align: left; vertical-align: top; }
+th { background: #eee; } table.parameters, table.assumptions { width: 100%; }
+table.parameters td:last-child, table.assumptions td:last-child { width: 40%; } table.fields th { width: 13em; }
+td.hash { word-break: break-all; font-size: 0.85em; min-width: 16em; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
+code, pre { font-family: "DejaVu Sans Mono", Menlo, Consolas, monospace; font-size: 0.9em; }
+pre { white-space: pre-wrap; background: #f6f6f6; border: 1px solid #ccc; padding: 0.6em; }
+figure { margin: 0.6em 0 1.2em; } figcaption { font-size: 0.9em; color: #444; }
+img { max-width: 100%; height: auto; border: 1px solid #ccc; }
+.verdict { font-weight: bold; text-transform: uppercase; }
+td.pass { background: #c8e6c9; border-left: 6px solid #2e7d32; } td.fail { background: #ffcdd2; border-left: 6px solid #c62828; }
+td.untested { background: #ffe0b2; border-left: 6px solid #ef6c00; } td.error { background: #e1bee7; border-left: 6px solid #6a1b9a; }
+span.pass { color: #1b5e20; } span.fail { color: #b71c1c; } span.untested { color: #e65100; } span.error { color: #4a148c; }
+td.na { color: #777; font-style: italic; }
+tr.assumption td { background: #fff3cd; } .flag { font-weight: bold; color: #8a5a00; }
+.muted { color: #666; font-style: italic; }
+@media print {
+  body { max-width: none; padding: 0; font-size: 10pt; }
+  section.run { break-before: page; }
+  figure, tr, table.fields { break-inside: avoid; }
+  a { color: inherit; text-decoration: none; }
+}
+"""
+
+
+def html_report(document: dict, figures: dict[str, dict[str, bytes]]) -> bytes:
+    """The whole report as UTF-8 HTML; ``figures[run name][file name]`` holds PNG bytes."""
+    runs = document["runs"]
+    tool = document.get("tool", {})
+    title = f"ADCS design review: {', '.join(run['name'] for run in runs)}"
+    body = [
+        f"<h1>{escape(title)}</h1>",
+        _generation(tool, document.get("platform", {}), runs),
+        _matrix(runs),
+        *(_run(run, figures.get(run["name"], {})) for run in runs),
+    ]
+    page = (
+        '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
+        f"<title>{escape(title)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n" + "\n".join(body) + "\n</body>\n</html>\n"
+    )
+    return page.encode("utf-8")
+
+
+def _num(x, fmt: str = ".4g") -> str:
+    return "-" if x is None else format(x, fmt)
+
+
+def _with_unit(x, unit: str, fmt: str = ".4g") -> str:
+    return "-" if x is None else f"{format(x, fmt)} {unit}"
+
+
+def _percent(x) -> str:
+    return "-" if x is None else f"{x * 100:+.3g} %"
+
+
+def _verdict(verdict: str) -> str:
+    return f'<span class="verdict {escape(verdict)}">{escape(verdict)}</span>'
+
+
+def _anchor(run: dict, req: dict | None = None) -> str:
+    return f"run-{safe_name(run['name'])}" + (f"-{safe_name(req['id'])}" if req else "")
+
+
+def _table(headers: list[str], rows: list[str], *, attrs: str = "") -> str:
+    """A table of escaped ``headers`` and ready-made ``<tr>`` rows."""
+    head = "".join(f"<th>{escape(h)}</th>" for h in headers)
+    return f"<table{attrs}>\n<thead><tr>{head}</tr></thead>\n<tbody>\n" + "\n".join(rows) + "\n</tbody>\n</table>"
+
+
+def _generation(tool: dict, platform: dict, runs: list[dict]) -> str:
+    """Tool, platform and what each run flew."""
+    where = ", ".join(f"{k} {platform[k]}" for k in ("python", "system", "machine") if platform.get(k))
+    rows = [
+        f'<tr><td><a href="#{_anchor(run)}">{escape(run["name"])}</a></td><td><code>{escape(run.get("scenario", ""))}</code></td>'
+        f'<td class="num">{escape(str(run.get("seed")))}</td><td class="num">{escape(str(run.get("members", 1)))}</td>'
+        f'<td>{escape(run.get("spacecraft") or "")}</td><td class="hash"><code>{escape(run.get("scenario_sha256", ""))}</code></td></tr>'
+        for run in runs
+    ]
+    return (
+        f'<p>Generated by {escape(tool.get("name", "adcs-verify"))} {escape(str(tool.get("version", "")))}'
+        f'{" on " + escape(where) if where else ""}.</p>\n'
+        + _table(["run", "scenario", "seed", "members", "spacecraft", "scenario sha256"], rows, attrs=' id="runs"')
+    )
+
+
+def _cell(run: dict, req: dict | None) -> str:
+    """A matrix cell: verdict, value, margin; for a batch, how many members passed and the worst."""
+    if req is None:
+        return '<td class="na">not selected</td>'
+    unit = req.get("unit") or ""
+    text = f'<a href="#{_anchor(run, req)}">{_verdict(req["verdict"])}</a> {escape(_with_unit(req.get("value"), unit))}'
+    if req.get("margin") is not None:
+        text += f"<br>margin {escape(_with_unit(req['margin'], unit, '+.3g'))}"
+    batch = req.get("batch") or {}
+    if batch.get("members", 1) > 1:
+        text += f"<br>{batch['passed']}/{batch['members']} passed, worst member {batch['worst_member']}"
+    return f'<td class="{escape(req["verdict"])}">{text}</td>'
+
+
+def _matrix(runs: list[dict]) -> str:
+    """Requirements x runs."""
+    ids = []
+    for run in runs:
+        ids += [r["id"] for r in run["requirements"] if r["id"] not in ids]
+    rows = []
+    for rid in ids:
+        cells = "".join(_cell(run, next((r for r in run["requirements"] if r["id"] == rid), None)) for run in runs)
+        rows.append(f"<tr><th>{escape(rid)}</th>{cells}</tr>")
+    if not rows:
+        rows.append(f'<tr><td class="na" colspan="{len(runs) + 1}">no requirement selected</td></tr>')
+    return "<h2>Requirement matrix</h2>\n" + _table(["requirement", *(run["name"] for run in runs)], rows, attrs=' id="requirement-matrix"')
+
+
+def _figure(png: bytes | None, alt: str, caption: str) -> str:
+    if png is None:
+        return f'<p class="muted">{escape(alt)}: no figure.</p>'
+    data = base64.b64encode(png).decode("ascii")
+    return f'<figure><img src="data:image/png;base64,{data}" alt="{escape(alt)}"><figcaption>{escape(caption)}</figcaption></figure>'
+
+
+def _requirement(run: dict, req: dict, figures: dict[str, bytes]) -> str:
+    """One requirement in full: its wording, verdict, numbers, members and evidence figure."""
+    unit = req.get("unit") or ""
+    limit = "-" if req.get("limit") is None else f"{req.get('comparison', '')} {req['limit']:g} {unit}"
+    fields = [
+        ("text (as written)", escape(req.get("text") or "")),
+        ("statement", escape(req.get("statement") or "")),
+        ("rationale / interpretation", escape(req.get("rationale") or "")),
+        ("source", escape(req.get("source") or "")),
+        ("verdict", _verdict(req["verdict"])),
+        ("value", escape(_with_unit(req.get("value"), unit))),
+        ("limit", escape(limit)),
+        ("margin", escape(_with_unit(req.get("margin"), unit, "+.3g"))),
+        ("normalised margin", escape(_percent(req.get("margin_normalised")))
+         + (' <span class="muted">(of |limit|)</span>' if req.get("margin_normalised") is not None else "")),
+        ("note", escape(req.get("note") or "")),
+    ]
+    rows = "\n".join(f"<tr><th>{name}</th><td>{value}</td></tr>" for name, value in fields)
+    parts = [f'<h4 id="{_anchor(run, req)}">{escape(req["id"])} {_verdict(req["verdict"])}</h4>', f'<table class="fields">\n{rows}\n</table>']
+    members = req.get("members") or []
+    if len(members) > 1:
+        worst = (req.get("batch") or {}).get("worst_member")
+        member_rows = [
+            f'<tr><td class="num">{m["member"]}{" (worst)" if m["member"] == worst else ""}</td><td class="{escape(m["verdict"])}">'
+            f'{_verdict(m["verdict"])}</td><td class="num">{escape(_with_unit(m.get("value"), unit))}</td>'
+            f'<td class="num">{escape(_with_unit(m.get("margin"), unit, "+.3g"))}</td>'
+            f'<td class="num">{escape(_percent(m.get("margin_normalised")))}</td><td>{escape(m.get("note") or "")}</td></tr>'
+            for m in members
+        ]
+        parts.append(_table(["member", "verdict", "value", "margin", "normalised margin", "note"], member_rows, attrs=' class="members"'))
+    name = f"{safe_name(req['id'])}.png"
+    parts.append(_figure(figures.get(name), f"{req['id']} evidence", f"{req['id']}: the signal, the limit and the evaluation window ({name})."))
+    return "\n".join(parts)
+
+
+def _traceability(run: dict) -> str:
+    rows = [
+        f'<tr><td><a href="#{_anchor(run, r)}">{escape(r["id"])}</a></td><td><code>{escape(r.get("requirement_file") or "")}</code></td>'
+        f'<td><code>{escape(run.get("scenario", ""))}</code></td><td><code>{escape(r.get("signal") or "")}</code></td>'
+        f'<td>{escape(r.get("metric") or "")}</td><td class="{escape(r["verdict"])}">{_verdict(r["verdict"])}</td></tr>'
+        for r in run["requirements"]
+    ]
+    return _table(["requirement", "requirement file", "scenario", "signal", "metric", "verdict"], rows, attrs=' class="traceability"')
+
+
+def _value(value) -> str:
+    return value if isinstance(value, str) else json.dumps(value, ensure_ascii=False)
+
+
+def _parameter_rows(parameters: list[dict], *, flag: bool) -> list[str]:
+    rows = []
+    for p in parameters:
+        line = "default" if p.get("line") is None else str(p["line"])
+        mark = '<span class="flag">ASSUMPTION</span>' if p.get("assumption") else ""
+        cells = f'<td><code>{escape(p["path"])}</code></td><td><code>{escape(_value(p["value"]))}</code></td><td class="num">{line}</td>'
+        cells += (f"<td>{mark}</td>" if flag else "") + f'<td>{escape(p.get("comment") or "")}</td>'
+        rows.append(f'<tr class="assumption">{cells}</tr>' if p.get("assumption") else f"<tr>{cells}</tr>")
+    return rows
+
+
+def _run(run: dict, figures: dict[str, bytes]) -> str:
+    """A run's section: requirements, traceability, run plots, controller design, assumptions, parameters."""
+    parts = [f'<section class="run" id="{_anchor(run)}">', f"<h2>Run {escape(run['name'])}</h2>",
+             f"<p>{escape(run.get('description') or '')}</p>", "<h3>Requirements</h3>"]
+    parts += [_requirement(run, req, figures) for req in run["requirements"]] or ['<p class="muted">No requirement selected.</p>']
+    parts += ["<h3>Traceability</h3>", _traceability(run), "<h3>Run plots</h3>"]
+    plots = [_figure(figures[name], name, f"{name}: {caption}") for name, caption in RUN_PLOTS.items() if name in figures]
+    parts += plots or ['<p class="muted">No run plot.</p>']
+    design = run.get("controller_design")
+    parts += ["<h3>Controller design</h3>", f"<pre>{escape(design)}</pre>" if design else '<p class="muted">No controller design.</p>']
+    parameters = run.get("parameters") or []
+    assumptions = [p for p in parameters if p.get("assumption")]
+    headers = ["parameter", "value", "line", "comment"]
+    parts.append("<h3>Assumptions</h3>")
+    parts.append(_table(headers, _parameter_rows(assumptions, flag=False), attrs=' class="assumptions"') if assumptions
+                 else '<p class="muted">No parameter is marked ASSUMPTION.</p>')
+    parts.append("<h3>Effective parameters</h3>")
+    parts.append('<p class="muted">Every value the run used; "default": not written in the scenario file.</p>')
+    parts.append(_table(["parameter", "value", "line", "assumption", "comment"], _parameter_rows(parameters, flag=True), attrs=' class="parameters"'))
+    parts.append("</section>")
+    return "\n".join(parts)

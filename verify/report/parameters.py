@@ -1,0 +1,72 @@
+"""Every effective parameter value of a scenario: where it is written and what its comment says.
+
+Leaves of the validated scenario (``model_dump(mode="json")``): dicts flatten with ".", lists of
+mappings with "[i]"; any other list (a vector, a matrix, a list of names) is one leaf. ``line``
+is the 1-based line of the leaf's key in the YAML file (from the loader's marks), None for a
+default the file does not write. A key a merge (``<<: *anchor``) inherits has the anchor's line,
+and so its comment: an inherited value carries the anchor's assumption. ``comment`` is the text
+after ``#`` on that line or, when there is none, the contiguous full-line comments directly
+above it; the file's header (a comment block starting on line 1) belongs to no key.
+``assumption``: that comment contains ``ASSUMPTION``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from adcs.config.loader import _dotted, load_yaml  # the one dotted-path spelling (file:line: field:)
+
+MARKER = "ASSUMPTION"
+
+
+def effective_parameters(scenario_model, scenario_path: Path) -> list[dict]:
+    """[{"path", "value", "assumption", "comment", "line"}] for every leaf, in schema order."""
+    _, marks = load_yaml(scenario_path)
+    lines = Path(scenario_path).read_text(encoding="utf-8-sig").splitlines()
+    rows = []
+    for key, value in _leaves(scenario_model.model_dump(mode="json"), ()):
+        pos = marks.keys.get(key)
+        line = pos[0] if pos else None
+        comment = _comment(lines, line) if line else ""
+        rows.append({"path": _dotted(key) or "", "value": value, "assumption": MARKER in comment, "comment": comment, "line": line})
+    return rows
+
+
+def _leaves(value: Any, key: tuple):
+    """(path tuple, value) for every leaf below ``value``."""
+    if isinstance(value, dict) and value:
+        for name, item in value.items():
+            yield from _leaves(item, (*key, name))
+    elif isinstance(value, list) and any(isinstance(item, dict) for item in value):
+        for i, item in enumerate(value):
+            yield from _leaves(item, (*key, i))
+    else:
+        yield key, value
+
+
+def _comment(lines: list[str], line: int) -> str:
+    """The comment on 1-based ``line``, else the full-line comment block directly above it."""
+    own = _trailing_comment(lines[line - 1])
+    if own:
+        return own
+    block = []
+    n = line - 2
+    while n >= 0 and lines[n].lstrip().startswith("#"):
+        block.insert(0, lines[n].lstrip()[1:].strip())
+        n -= 1
+    return "" if n < 0 else " ".join(block)  # n < 0: the file's header
+
+
+def _trailing_comment(text: str) -> str:
+    """Text after a ``#`` that starts a YAML comment (outside quotes, after a blank or at the start)."""
+    quote = None
+    for i, ch in enumerate(text):
+        if quote:
+            quote = None if ch == quote else quote
+        elif ch in "'\"" and text[:i].rstrip()[-1:] in ("", ":", "-", "[", "{", ","):  # a quoted scalar starts
+            quote = ch
+        elif ch == "#" and (i == 0 or text[i - 1] in " \t"):
+            return text[i + 1 :].strip()
+    return ""
+
