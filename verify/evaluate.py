@@ -72,7 +72,7 @@ def evaluate(req: Requirement, signals: Signals, *, member: int = 0) -> Verdict:
     measures = [spec.compute(req.metric, seg) for seg in segments]
     bound = getattr(req.metric, "bound", None) or getattr(req.metric, "band", None)
     evidence = {"scope": intervals(signals.t_s, mask), "segments": [intervals(signals.t_s, s.mask) for s in segments],
-                "level": spec.level, "metric_unit": expected, "limit_si": limit_si, "series_si": x,
+                "level": spec.level, "metric_unit": spec.unit, "limit_si": limit_si, "series_si": x,
                 "signal_unit": channel.unit, "bound_unit": None if bound is None else bound.unit,
                 "triggers": [] if req.trigger is None else [e.time_s for e in signals.events_for(member) if e.kind == req.trigger.upon]}
     judged = [(i, m) for i, m in enumerate(measures) if m.value is not None]

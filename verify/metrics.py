@@ -186,7 +186,7 @@ def _lock_duration(spec, seg: Segment) -> Measure:
     if not runs:
         return Measure(0.0, overlays={"bound": spec.bound.si})
     start, end = max(runs, key=lambda r: r[1] - r[0])
-    return Measure(end - start, worst_time_s=start, overlays={"bound": spec.bound.si, "spans": [(start, end)]})
+    return Measure(end - start, overlays={"bound": spec.bound.si, "spans": [(start, end, "longest interval within the bound")]})
 
 
 def _stability(spec, seg: Segment) -> Measure:
@@ -217,7 +217,8 @@ def _stability(spec, seg: Segment) -> Measure:
         per_start = np.sqrt(var.sum(axis=1))
     k = int(np.argmax(per_start))
     t0 = float(t[starts[k]])
-    return Measure(float(per_start[k]), worst_time_s=t0, overlays={"spans": [(t0, t0 + spec.interval.si)]})
+    return Measure(float(per_start[k]), worst_time_s=t0,
+                   overlays={"spans": [(t0, t0 + spec.interval.si, f"the worst {spec.interval.value:g} {spec.interval.unit}")]})
 
 
 def _times(times: list[float]) -> str:

@@ -57,12 +57,12 @@ def plot_requirement(v: Verdict, signals: Signals, path, *, scenario_name: str) 
     scope = ev.get("scope", [])
     if scope != [(float(t[0]), float(t[-1]))]:  # shade the scope unless it is the whole run
         for i, (a, b) in enumerate(scope):
-            ax.axvspan(a, b, color="0.92", zorder=0, lw=0, label="scope" if i == 0 else None)
+            ax.axvspan(a, b, color="tab:blue", alpha=0.08, zorder=0, lw=0, label="scope" if i == 0 else None)
     worst_seg = ev.get("worst_segment")
     segments = ev.get("segments", [])
     if worst_seg is not None and len(segments) > 1:
         for i, (a, b) in enumerate(segments[worst_seg]):
-            ax.axvspan(a, b, color="0.8", zorder=0, lw=0, label="worst segment" if i == 0 else None)
+            ax.axvspan(a, b, color="tab:blue", alpha=0.18, zorder=0, lw=0, label="worst segment" if i == 0 else None)
     if "sunlit_fraction" in signals:
         _shade_eclipses(ax, t, signals["sunlit_fraction"][0])
     triggers = ev.get("triggers", [])
@@ -77,8 +77,8 @@ def plot_requirement(v: Verdict, signals: Signals, path, *, scenario_name: str) 
         ax.hlines(from_si(band, unit), a, b, colors="tab:green", linestyles="--", label="settling band" if i == 0 else None)
     for i, (a, deadline) in enumerate(o.get("deadlines", [])):
         ax.axvline(deadline, color="tab:red", lw=0.9, ls="--", label=f"limit ({v.limit:.4g} {v.unit} after trigger)" if i == 0 else None)
-    for i, (a, b) in enumerate(o.get("spans", [])):
-        ax.axvspan(a, b, color="tab:orange", alpha=0.25, lw=0, label="worst interval" if i == 0 else None)
+    for i, (a, b, label) in enumerate(o.get("spans", [])):
+        ax.axvspan(a, b, color="tab:orange", alpha=0.25, lw=0, label=label if i == 0 else None)
     if o.get("markers"):
         mt, mv = zip(*o["markers"])
         ax.plot(mt, from_si(np.array(mv), unit), "o", ms=3.5, color="tab:red", label="value at each event")
@@ -103,6 +103,20 @@ def plot_requirement(v: Verdict, signals: Signals, path, *, scenario_name: str) 
                 transform=ax.transAxes, fontsize=8, color="0.3")
     else:
         ax.set_xlim(t[0], t[-1])
+        inside = np.zeros(t.size, dtype=bool)
+        for a, b in scope:
+            inside |= (t >= a) & (t <= b)
+        if scope != [(float(t[0]), float(t[-1]))] and inside.any():
+            # a narrower scope: frame the values it judged (a slew outside it would flatten them)
+            levels = [from_si(ev["limit_si"], unit)] if ev.get("level") and ev.get("metric_unit") == "signal" else []
+            levels += [from_si(o["bound"], unit)] if "bound" in o else []
+            lo, hi = np.nanmin(y[inside]), np.nanmax(y[inside])
+            lo, hi = min([lo] + levels), max([hi] + levels)
+            pad = 0.1 * (hi - lo) or 1.0
+            ax.set_ylim(lo - pad, hi + pad)
+            a, b = scope[0][0], scope[-1][1]
+            if b - a < 0.5 * (t[-1] - t[0]):  # a short scope: frame it, with some context either side
+                ax.set_xlim(max(float(t[0]), a - 0.15 * (b - a)), min(float(t[-1]), b + 0.15 * (b - a)))
     if o.get("bands") and y.ndim == 1:
         band_top = from_si(max(b for b, _, _ in o["bands"]), unit)
         inset = ax.inset_axes([0.55, 0.4, 0.42, 0.33])
