@@ -7,6 +7,10 @@ to the RK4 step was silently ignored). Keying the cache directory by a hash of e
 of the package makes any source change start from a clean cache. Must run before any
 ``@njit(cache=True)`` decorator in the package executes; an explicit NUMBA_CACHE_DIR wins.
 
+Results derived from the sources besides the kernels (the controller designs,
+adcs.fsw.design.cached_design) live in subdirectories of the same directory
+(derived_cache_dir), so they share its invalidation and its pruning.
+
 Bounded: each process marks its fingerprint directory as used (its mtime) and removes the
 directories of other fingerprints beyond the KEEP_OTHER most recently used, except any used
 within the last IN_USE_S seconds (another checkout or version may be running from it now).
@@ -14,6 +18,7 @@ within the last IN_USE_S seconds (another checkout or version may be running fro
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import shutil
@@ -24,8 +29,10 @@ KEEP_OTHER = 2  # fingerprint directories of other sources kept besides the curr
 IN_USE_S = 3600.0  # a directory used this recently is never removed
 
 
+@functools.lru_cache(maxsize=None)
 def source_fingerprint() -> str:
-    """SHA-256 (first 16 hex digits) over the paths and bytes of the package's .py files."""
+    """SHA-256 (first 16 hex digits) over the paths and bytes of the package's .py files (read
+    once per process)."""
     root = Path(__file__).resolve().parent
     digest = hashlib.sha256()
     for path in sorted(root.rglob("*.py")):
@@ -48,6 +55,16 @@ def configure_numba_cache() -> None:
     except OSError:  # an unwritable cache costs compilation time, never the run
         pass
     numba_config.CACHE_DIR = str(current)
+
+
+def derived_cache_dir(name: str) -> Path | None:
+    """The subdirectory ``name`` of the kernel cache directory, for other results derived from
+    this checkout's sources (None if numba has no cache directory). With an explicit
+    NUMBA_CACHE_DIR the directory is not keyed by the sources: such results must key themselves
+    by source_fingerprint() (adcs.fsw.design.design_key does)."""
+    import numba.core.config as numba_config
+
+    return Path(numba_config.CACHE_DIR) / name if numba_config.CACHE_DIR else None
 
 
 def prune_fingerprints(base: Path, keep: Path, *, now: float | None = None) -> list[Path]:

@@ -4,19 +4,31 @@ Per-axis PD and PID pole placement, discrete LQR (the Riccati equation and the o
 and the Butterworth placement on the full plant: closed-loop poles where each design says.
 
 Discrete plants here are written out by hand (exact ZOH of the double integrator) or built with
-scipy.linalg.expm, independently of the cont2discrete calls inside the module.
+scipy.linalg.expm, independently of the cont2discrete calls inside the module. Last, the design
+cache: a cached design is the designed one bit for bit, and a warm build needs no scipy.signal.
 """
 
 import json
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 from scipy import linalg
 
+from adcs import derived_cache
+from adcs.config.build import build
+from adcs.config.loader import load_model
+from adcs.config.scenario_schema import Scenario
+from adcs.dynamics import RigidBodyWheels, plant_from_config
+from adcs.fsw import design as design_module
+from adcs.fsw.control import design_from_config
 from adcs.fsw.design import (
     ControllerDesign,
     butterworth_poles,
+    cached_design,
     continuous_poles,
     design_axis_pd,
     design_axis_pid,
@@ -31,6 +43,7 @@ from adcs.fsw.design import (
     second_order_from_specs,
 )
 
+ROOT = Path(__file__).resolve().parents[1]
 TS, OS, T, SPREAD = 50.0, 5.0, 1.0, 0.05
 # CanX-4&5 scenario assumption (the source gives no inertia tensor): ~7 kg, 20 cm cube, with
 # products of inertia.
@@ -533,3 +546,124 @@ def test_pole_metrics_omega_n_and_zeta_of_a_known_pole():
     np.testing.assert_allclose(m["omega_n_rad_s"], wn, rtol=1e-12)
     np.testing.assert_allclose(m["zeta"], zeta, rtol=1e-12)
     np.testing.assert_allclose(m["settling_time_s"], 4 / (zeta * wn), rtol=1e-12)
+
+
+# --- the design cache (adcs.fsw.design.cached_design on adcs.derived_cache) -----------------
+
+BUNDLED = sorted((ROOT / "scenarios").glob("*.yaml")) + sorted((ROOT / "scenarios" / "studies").glob("*.yaml"))
+
+
+def assert_bitwise_equal(x, y):
+    if x is None or y is None:
+        assert x is None and y is None
+        return
+    x, y = np.asarray(x), np.asarray(y)
+    assert (x.dtype, x.shape) == (y.dtype, y.shape) and x.tobytes() == y.tobytes()
+
+
+def assert_same_design(a: ControllerDesign, b: ControllerDesign):
+    for name in ControllerDesign.__dataclass_fields__:
+        if name == "parameters":
+            assert a.parameters.keys() == b.parameters.keys()
+            for key in a.parameters:
+                assert_bitwise_equal(a.parameters[key], b.parameters[key])
+        else:
+            assert_bitwise_equal(getattr(a, name), getattr(b, name))
+
+
+@pytest.fixture
+def design_cache(tmp_path, monkeypatch):
+    """A private, empty set-up cache; yields its directory."""
+    monkeypatch.setattr(derived_cache, "cache_dir", lambda: tmp_path / "derived")
+    return tmp_path / "derived"
+
+
+def bundled_design_inputs(path):
+    """(controller spec, inertia, bias momentum, period) as adcs.config.build derives them."""
+    scenario = load_model(path, Scenario)
+    one = RigidBodyWheels(*(a[0] for a in plant_from_config(scenario.spacecraft, 1)))
+    bias = (one.rotor_inertia * np.array([w.bias_speed_rad_s for w in scenario.spacecraft.wheels])) @ one.wheel_axes_b
+    return scenario.flight_software.controller, one.inertia_b, bias, scenario.flight_software.control_period_s
+
+
+@pytest.mark.parametrize("path", BUNDLED, ids=lambda p: p.stem)
+def test_a_bundled_design_from_the_cache_is_scipys_bit_for_bit(path, design_cache, monkeypatch):
+    spec, inertia, bias, period = bundled_design_inputs(path)
+    if spec.type == "open_loop":
+        pytest.skip("no design")
+    stored = design_from_config(spec, inertia, bias, period)  # designed and stored
+    assert len(list(design_cache.glob(f"design_{spec.type}-*.pickle"))) == 1
+    calls = []
+    monkeypatch.setitem(design_module._DESIGNERS, spec.type, lambda *a, **k: calls.append(1))
+    loaded = design_from_config(spec, inertia, bias, period)
+    assert calls == []  # loaded, not designed
+    monkeypatch.undo()
+    monkeypatch.setattr(derived_cache, "cache_dir", lambda: None)
+    fresh = design_from_config(spec, inertia, bias, period)  # no cache at all
+    assert_same_design(stored, fresh)
+    assert_same_design(loaded, fresh)
+    assert loaded.summary() == fresh.summary()
+
+
+def test_every_method_round_trips_through_the_cache(design_cache, all_methods):
+    inputs = {
+        "pd": dict(settling_time_s=TS, overshoot_pct=OS, period_s=T, axis_spread=SPREAD, wheel_bias_momentum_b=H_BIAS),
+        "pid": dict(**PID_ARGS, integral_pole_factor=1.0, wheel_bias_momentum_b=H_BIAS),
+        "lqr": dict(**LQR_ARGS, wheel_bias_momentum_b=H_BIAS),
+        "butterworth": dict(settling_time_s=30.0, overshoot_pct=5.0, period_s=1.0, wheel_bias_momentum_b=H_BIAS),
+    }
+    for method, kwargs in inputs.items():
+        for _ in range(2):  # designed and stored, then loaded
+            assert_same_design(cached_design(method, INERTIA, **kwargs), all_methods[method])
+    assert len(list(design_cache.iterdir())) == 4
+
+
+def test_the_cache_keys_every_bit_of_every_input_and_survives_a_corrupt_entry(design_cache):
+    args = dict(settling_time_s=TS, overshoot_pct=OS, period_s=T, axis_spread=SPREAD, wheel_bias_momentum_b=H_BIAS)
+    base = cached_design("pd", INERTIA, **args)
+    nudged = cached_design("pd", INERTIA, **{**args, "settling_time_s": np.nextafter(TS, np.inf)})
+    assert nudged.parameters["settling_time_s"] == np.nextafter(TS, np.inf)  # its own design, not base's
+    inertia = INERTIA.copy()
+    inertia[0, 1] = inertia[1, 0] = np.nextafter(inertia[0, 1], 1.0)
+    cached_design("pd", inertia, **args)
+    assert len(list(design_cache.iterdir())) == 3
+    for entry in design_cache.iterdir():  # truncated entries: designed afresh and rewritten
+        entry.write_bytes(entry.read_bytes()[:40])
+    assert_same_design(cached_design("pd", INERTIA, **args), base)
+    assert_same_design(cached_design("pd", INERTIA, **args), base)
+
+
+def test_a_design_that_fails_is_not_cached(design_cache):
+    with pytest.raises(ValueError, match="overshoot_pct"):
+        cached_design("pd", INERTIA, settling_time_s=TS, overshoot_pct=150.0, period_s=T, axis_spread=SPREAD)
+    assert not design_cache.exists() or not any(design_cache.iterdir())
+
+
+def test_a_warm_build_of_the_bundled_pd_scenario_imports_no_scipy_signal():
+    """The point of the cache (module docstring, "Import cost"): scipy.signal costs 0.6 s."""
+    path = ROOT / "scenarios" / "canx45_slew90.yaml"
+    build(load_model(path, Scenario), path.parent)  # warms the shared set-up cache
+    code = (
+        "import sys; from pathlib import Path; from adcs.config.build import build; "
+        "from adcs.config.loader import load_model; from adcs.config.scenario_schema import Scenario; "
+        "p = Path(sys.argv[1]); built = build(load_model(p, Scenario), p.parent); "
+        "print(built.design.method, sorted(m for m in ('scipy.signal', 'scipy.stats', 'matplotlib') if m in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split("\n")[-2] == "pd []"
+
+
+def test_the_wheels_torque_loop_from_the_cache_is_the_computed_one(design_cache):
+    from adcs.actuators.reaction_wheel import drive_from_config, torque_loop_discretisation
+
+    spec = load_model(ROOT / "scenarios" / "canx45_slew90.yaml", Scenario).spacecraft.wheels
+    dt = 0.1 / 4
+    direct = [torque_loop_discretisation(w.torque_loop_settling_s, w.torque_loop_damping_ratio, dt) for w in spec]
+    for _ in range(2):  # computed and stored, then loaded
+        drive = drive_from_config(spec, 1, dt)
+        for j, (phi, gamma, mean_state, mean_input) in enumerate(direct):
+            for got, want in ((drive.lag_phi[0, j], phi), (drive.lag_gamma[0, j], gamma),
+                              (drive.lag_mean_state[0, j], mean_state), (drive.lag_mean_input[0, j], mean_input)):
+                assert_bitwise_equal(got, want)
+    assert len(list(design_cache.glob("torque_loop-*.pickle"))) == 1

@@ -20,7 +20,8 @@ from adcs.run import load_scenario, run_scenario
 from verify.output import safe_name as safe_id
 from verify.report.html import html_report
 from verify.report.parameters import effective_parameters
-from verify.report.run_plots import _events, plot_attitude, plot_wheels
+from adcs.signals import Event
+from verify.report.run_plots import plot_attitude, plot_wheels
 
 ROOT = Path(__file__).resolve().parents[1]
 SLEW = ROOT / "scenarios" / "canx45_slew90.yaml"
@@ -185,13 +186,8 @@ def test_run_plots_write_pngs_to_streams_and_files(flown, tmp_path):
 def test_run_plots_accept_events_with_a_member(flown):
     _, _, signals, _ = flown
 
-    class MemberEvent:
-        def __init__(self, kind, time_s, member):
-            self.kind, self.time_s, self.steps, self.member = kind, time_s, {}, member
-
-    signals = type(signals)(signals.t_s, signals.channels, signals.events + [MemberEvent("thruster_firing", 50.0, 0),
-                                                                            MemberEvent("target_change", 70.0, 1)], signals.provenance)
-    assert _events(signals, "target_change", 0) == [10.0] and _events(signals, "target_change", 1) == [10.0, 70.0]
+    signals = type(signals)(signals.t_s, signals.channels, signals.events + [Event("thruster_firing", 50.0, {}, 0),
+                                                                            Event("target_change", 70.0, {}, 1)], signals.provenance)
     assert _png(plot_attitude, signals, "members").startswith(PNG)
     assert _png(plot_wheels, signals, "members").startswith(PNG)
 

@@ -40,6 +40,7 @@ import numpy as np
 from numba import njit
 from scipy import linalg
 
+from adcs import derived_cache
 from adcs.batching import batched
 from adcs.channels import ChannelSpec
 from adcs.config.units import MILLI, RPM
@@ -123,7 +124,10 @@ def drive_from_config(wheels, n_members: int, dt_s: float) -> WheelDrive:
         if w.torque_loop_settling_s is None:
             lags.append((np.eye(2), np.zeros(2), np.zeros(2), 1.0))
         else:
-            lags.append(torque_loop_discretisation(w.torque_loop_settling_s, w.torque_loop_damping_ratio, dt_s))
+            # from the set-up cache (adcs.derived_cache): a warm run skips unit_settling_time's
+            # 400 001-point step response (40 ms)
+            lag_inputs = (float(w.torque_loop_settling_s), float(w.torque_loop_damping_ratio), float(dt_s))
+            lags.append(derived_cache.cached("torque_loop", lag_inputs, lambda: torque_loop_discretisation(*lag_inputs)))
     per_wheel = lambda f: batched([f(w) for w in wheels], n_members)  # noqa: E731
     return WheelDrive(
         max_torque=per_wheel(lambda w: w.max_torque_mn_m * MILLI),

@@ -36,7 +36,7 @@ from adcs.batching import batched, shared
 from adcs.channels import ChannelSpec
 from adcs.config.loader import ConfigError, FieldError
 from adcs.config.units import MILLI
-from adcs.fsw.design import ControllerDesign, design_butterworth, design_lqr, design_pd, design_pid
+from adcs.fsw.design import ControllerDesign, cached_design
 from adcs.schedule import schedule_index
 
 CONTROLLER_FEEDBACK = 0
@@ -80,19 +80,22 @@ CONTROL_CHANNELS = (
 
 
 def design_from_config(controller, inertia_b, bias_momentum_b, period_s: float) -> ControllerDesign:
-    """The design a closed-loop ``flight_software.controller`` spec asks for (adcs.fsw.design)."""
+    """The design a closed-loop ``flight_software.controller`` spec asks for (adcs.fsw.design),
+    from the design cache when it was designed before (adcs.fsw.design.cached_design)."""
     common = {"period_s": period_s, "wheel_bias_momentum_b": bias_momentum_b}
     if controller.type == "pd":
-        return design_pd(inertia_b, settling_time_s=controller.settling_time_s, overshoot_pct=controller.overshoot_pct,
-                         axis_spread=controller.axis_spread, **common)
+        return cached_design("pd", inertia_b, settling_time_s=controller.settling_time_s,
+                             overshoot_pct=controller.overshoot_pct, axis_spread=controller.axis_spread, **common)
     if controller.type == "pid":
-        return design_pid(inertia_b, settling_time_s=controller.settling_time_s, overshoot_pct=controller.overshoot_pct,
-                          axis_spread=controller.axis_spread, integral_pole_factor=controller.integral_pole_factor, **common)
+        return cached_design("pid", inertia_b, settling_time_s=controller.settling_time_s,
+                             overshoot_pct=controller.overshoot_pct, axis_spread=controller.axis_spread,
+                             integral_pole_factor=controller.integral_pole_factor, **common)
     if controller.type == "lqr":
-        return design_lqr(inertia_b, rate_weight=controller.rate_weight, attitude_to_rate_ratio=controller.attitude_to_rate_ratio,
-                          weight_nudge=controller.weight_nudge, design_for_bias=controller.design_for_bias, **common)
-    return design_butterworth(inertia_b, settling_time_s=controller.settling_time_s, overshoot_pct=controller.overshoot_pct,
-                              design_for_bias=controller.design_for_bias, **common)
+        return cached_design("lqr", inertia_b, rate_weight=controller.rate_weight,
+                             attitude_to_rate_ratio=controller.attitude_to_rate_ratio,
+                             weight_nudge=controller.weight_nudge, design_for_bias=controller.design_for_bias, **common)
+    return cached_design("butterworth", inertia_b, settling_time_s=controller.settling_time_s,
+                         overshoot_pct=controller.overshoot_pct, design_for_bias=controller.design_for_bias, **common)
 
 
 def controller_from_config(controller, plant, bias_momentum_b, period_s: float, scenario_dir: Path, n_members: int,

@@ -24,6 +24,20 @@ Every design uses the zero-bias plant (h_s = 0) unless asked otherwise (the sour
 zero-bias design flown on biased wheels better than designs for the biased plant). The closed
 loop is always evaluated on the full plant, full inertia with its products of inertia, both
 with the given wheel bias momentum and with zero bias.
+
+Import cost and the design cache: scipy.signal (place_poles, cont2discrete, buttap) costs about
+0.6 s to import on the reference 2-core machine (it brings scipy.stats, interpolate, optimize
+and more), a third of a warm run's wall time, so it is imported only inside the functions that
+call it (scipy.linalg stays at the top: numba imports it anyway to find BLAS), and the flight
+software asks for its design through cached_design (adcs.fsw.control), which keeps every design
+it computes in the set-up cache beside the compiled kernels (adcs.derived_cache: keyed by the
+method, every input exactly and the numpy, scipy and adcs source versions): a run of an
+unchanged design loads it in well under a millisecond and imports no scipy.signal. Chosen over
+a closed-form per-axis placement for the PD and PID designs (textbook for the double
+integrator, but it agrees with place_poles only to round-off): scipy stays the one
+implementation of every method (house rule: the field's libraries, not hand-written copies),
+and a cached design is scipy's result bit for bit, so a run flies the same gains whether its
+design was cached or not. A cold cache, or a design not made before, pays the import once.
 """
 
 from __future__ import annotations
@@ -31,8 +45,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg, signal
+from scipy import linalg
 
+from adcs import derived_cache
 from adcs.attitude import cross_matrix
 
 _SOURCE = "GNB ADCS reference section 7"
@@ -102,13 +117,24 @@ def butterworth_poles(order: int, omega_n: float) -> np.ndarray:
 
     source: GNB ADCS reference section 7
     """
+    from scipy import signal  # here: see "Import cost" in the module docstring
+
     return _sorted_poles(omega_n * signal.buttap(order)[1])
 
 
 def _zoh(a, b, period_s: float) -> tuple[np.ndarray, np.ndarray]:
+    from scipy import signal  # here: see "Import cost" in the module docstring
+
     n, m = b.shape
     ad, bd, *_ = signal.cont2discrete((a, b, np.eye(n), np.zeros((n, m))), period_s, method="zoh")
     return ad, bd
+
+
+def _place_poles(ad, bd, poles) -> np.ndarray:
+    """K with eig(Ad - Bd K) = poles (scipy.signal.place_poles)."""
+    from scipy import signal  # here: see "Import cost" in the module docstring
+
+    return signal.place_poles(ad, bd, poles).gain_matrix
 
 
 def _with_integral(ad, bd, period_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -143,7 +169,7 @@ def design_axis_pd(
     _require_positive("period_s", period_s)
     requested = discrete_poles(*second_order_from_specs(settling_time_s, overshoot_pct), period_s)
     ad, bd = _axis_plant(inertia_kg_m2, period_s)
-    gain = signal.place_poles(ad, bd, requested).gain_matrix
+    gain = _place_poles(ad, bd, requested)
     achieved = _sorted_poles(linalg.eigvals(ad - bd @ gain))
     return float(gain[0, 0]), float(gain[0, 1]), requested, achieved
 
@@ -168,7 +194,7 @@ def design_axis_pid(
     s_integral = -integral_pole_factor * zeta * omega_n
     requested = _sorted_poles(np.append(discrete_poles(zeta, omega_n, period_s), np.exp(s_integral * period_s)))
     ad, bd = _with_integral(*_axis_plant(inertia_kg_m2, period_s), period_s)
-    gain = signal.place_poles(ad, bd, requested).gain_matrix
+    gain = _place_poles(ad, bd, requested)
     achieved = _sorted_poles(linalg.eigvals(ad - bd @ gain))
     return float(gain[0, 0]), float(gain[0, 1]), float(gain[0, 2]), requested, achieved
 
@@ -541,7 +567,7 @@ def design_butterworth(
     ad, bd = discrete_plant(inertia_b, h_design, period_s)
     s = np.concatenate([continuous_poles(zeta, omega_n), butterworth_poles(ad.shape[0] - 2, omega_n)])
     requested = _sorted_poles(np.exp(s * period_s))
-    gain = signal.place_poles(ad, bd, requested).gain_matrix
+    gain = _place_poles(ad, bd, requested)
     parameters = {
         "settling_time_s": float(settling_time_s),
         "overshoot_pct": float(overshoot_pct),
@@ -557,3 +583,17 @@ def design_butterworth(
         requested=requested,
         achieved=_sorted_poles(linalg.eigvals(ad - bd @ gain)),
     )
+
+
+# --- the design cache (module docstring: "Import cost and the design cache") ----------------
+
+_DESIGNERS = {"pd": design_pd, "pid": design_pid, "lqr": design_lqr, "butterworth": design_butterworth}
+
+
+def cached_design(method: str, inertia_b, **inputs) -> ControllerDesign:
+    """design_<method>(inertia_b, **inputs) ("pd", "pid", "lqr", "butterworth"), loaded from the
+    set-up cache (adcs.derived_cache) when the same inputs were designed before by the same
+    versions, else designed and stored. A design that raises is not cached."""
+    designer = _DESIGNERS[method]
+    inputs_key = {"inertia_b": inertia_b, **inputs}
+    return derived_cache.cached(f"design_{method}", inputs_key, lambda: designer(inertia_b, **inputs))

@@ -26,7 +26,9 @@ def run_figures(run: dict, signals: Signals, scenario) -> dict[str, bytes]:
         figures[f"{safe_name(worst.id)}.png"] = _png(lambda buf: plot_requirement(worst, signals, buf, scenario_name=name))
     figures["attitude.png"] = _png(lambda buf: plot_attitude(signals, buf, scenario_name=name))
     figures["wheels.png"] = _png(lambda buf: plot_wheels(signals, buf, scenario_name=name))
-    figures["sensors.png"] = _png(lambda buf: plot_sensors(signals, buf, scenario_name=name))
+    if any(channel in signals for channel in ("omega_b_meas", "b_b_meas", "q_bi_meas", "sun_b_meas", "dipole_b")):
+        # (without sensors or magnetorquers its one panel, the wheels, is wheels.png's)
+        figures["sensors.png"] = _png(lambda buf: plot_sensors(signals, buf, scenario_name=name))
     if "sunlit_fraction" in signals:
         figures["environment.png"] = _png(lambda buf: plot_environment(signals, buf, scenario_name=name))
     if scenario.flight_software.estimator != "truth":

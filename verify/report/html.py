@@ -118,11 +118,12 @@ def _generation(tool: dict, platform: dict, runs: list[dict]) -> str:
 
 
 def _cell(run: dict, req: dict | None) -> str:
-    """A matrix cell: verdict, value, margin; for a batch, how many members passed and the worst."""
+    """A matrix cell: verdict, value, limit, margin; for a batch, how many members passed and the worst."""
     if req is None:
         return '<td class="na">not selected</td>'
     unit = req.get("unit") or ""
     text = f'<a href="#{_anchor(run, req)}">{_verdict(req["verdict"])}</a> {escape(_with_unit(req.get("value"), unit))}'
+    text += f" {escape(req.get('comparison', ''))} {escape(_with_unit(req.get('limit'), unit))}"
     if req.get("margin") is not None:
         text += f"<br>margin {escape(_with_unit(req['margin'], unit, '+.3g'))}"
     batch = req.get("batch") or {}

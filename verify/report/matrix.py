@@ -20,11 +20,12 @@ def describe(v: Verdict) -> str:
 
 
 def cell(result: BatchVerdict) -> str:
-    """'PASS 31 s (+19)', with 'k/N' passed for a batch (value and margin: the worst member's)."""
+    """'PASS 31 s <= 50 (+19)': verdict, value, the limit, (margin); 'k/N' passed for a batch
+    (value and margin: the worst member's)."""
     v = result.aggregate()
     margin = "" if v.margin is None else f" ({v.margin:+.3g})"
     batch = f" {result.n_passed}/{len(result.members)}" if len(result.members) > 1 else ""
-    return f"{v.verdict.upper()} {_num(v.value)} {v.unit}{margin}{batch}"
+    return f"{v.verdict.upper()} {_num(v.value)} {v.unit} {v.comparison} {v.limit:.4g}{margin}{batch}"
 
 
 def _table(runs: list[dict]) -> tuple[list[str], list[list[tuple[str, str | None]]]]:

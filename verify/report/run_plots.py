@@ -16,18 +16,13 @@ from verify.report.plots import DISPLAY_UNIT, _shade_eclipses  # noqa: E402
 VALID_CHANNELS = {"gyro_valid": "gyros", "mag_valid": "magnetometer", "st_valid": "star tracker", "sun_meas_valid": "sun sensors"}
 
 
-def _events(signals: Signals, kind: str, member: int) -> list[float]:
-    """Times of the ``kind`` events of ``member`` (an event without a member is every member's)."""
-    return [e.time_s for e in signals.events if e.kind == kind and getattr(e, "member", None) in (None, member)]
-
-
 def _mark_events(ax, signals: Signals, member: int, *, label: bool) -> None:
     """Target changes as dotted lines, thruster firings as red ticks at the top of ``ax``."""
-    changes = _events(signals, "target_change", member)
+    changes = [e.time_s for e in signals.events_of("target_change", member)]
     many = len(changes) > 20  # a guidance sequence: lighter lines
     for i, t in enumerate(changes):
         ax.axvline(t, color="0.4" if many else "k", lw=0.6 if many else 0.8, ls=":", label="target change" if label and i == 0 else None)
-    firings = _events(signals, "thruster_firing", member)
+    firings = [e.time_s for e in signals.events_of("thruster_firing", member)]
     if firings:
         ax.plot(firings, np.full(len(firings), 0.97), "v", color="tab:red", ms=4 if len(firings) > 20 else 6,
                 transform=ax.get_xaxis_transform(), label="thruster firing" if label else None)
@@ -44,7 +39,8 @@ def plot_attitude(signals: Signals, path, *, scenario_name: str, member: int = 0
     t = signals.t_s
     errors = ["attitude_error"] + sorted(n for n in signals.channels if n.startswith("pointing_error_"))
     unit = DISPLAY_UNIT["rad"]
-    fig, axes = plt.subplots(3, 1, figsize=(11, 9), sharex=True, layout="constrained", height_ratios=[1.3, 1, 1])
+    fig, axes = plt.subplots(3, 1, figsize=(11, 9), sharex=True, height_ratios=[1.3, 1, 1])
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.93, bottom=0.06, hspace=0.28)
     values = {name: from_si(signals[name][member], unit) for name in errors}
     peak = max(float(np.max(y, initial=0.0, where=np.isfinite(y))) for y in values.values())
     floor = 1e-5 * peak if peak > 0 else 1e-6  # the log axis' bottom: zero error sits on it
