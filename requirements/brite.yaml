@@ -67,10 +67,12 @@ requirements:
     applies_to: [BRITE]
     source: GNB ADCS reference section 9
     rationale: >
-      Read "during target acquisition" as while an observation is scheduled (the telescope is on
-      its field): the angle between the estimated and true attitude, RMS over those samples.
+      The angle between the estimated and the true attitude, RMS over the whole run. "During
+      target acquisition" is read as all of the operation the attitude is needed for: the
+      filter must know the attitude before a slew starts, through it and while the field is held,
+      and in the determination-only mode before operations. (The observations alone are judged by
+      AC.10 and AC.11.)
     signal: determination_error
-    scope: {while: [observing]}
     metric: rms
     comparison: "<="
     limit: {value: 60, unit: arcsec}

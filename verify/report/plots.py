@@ -312,6 +312,9 @@ def plot_estimation(signals: Signals, path: Path, *, scenario_name: str, member:
         for j, colour in enumerate(("tab:blue", "tab:orange", "tab:green")):
             axes[1].plot(t, bias_err[:, j], lw=0.8, color=colour, label=f"{'xyz'[j]}")
             axes[1].fill_between(t, -3 * sigma[:, 6 + j], 3 * sigma[:, 6 + j], color=colour, alpha=0.12, lw=0)
+    else:
+        axes[1].text(0.5, 0.5, "no gyros fitted: the filter has no bias states", ha="center", va="center",
+                     transform=axes[1].transAxes, fontsize=9, color="0.3")
     axes[1].set_ylabel("[deg/s]")
     axes[1].set_title("gyro-bias error and 3-sigma", fontsize=9)
     lo, hi = stats.chi2.ppf([0.005, 0.995], n_states)
@@ -329,7 +332,7 @@ def plot_estimation(signals: Signals, path: Path, *, scenario_name: str, member:
         if "sunlit_fraction" in signals:
             _shade_eclipses(ax, t, signals["sunlit_fraction"][0], label=False)
         ax.grid(True, alpha=0.3)
-        if ax is not axes[3]:
+        if ax is not axes[3] and ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7, ncol=5, loc="upper right")
     axes[-1].set_xlabel("time [s]")
     axes[-1].set_xlim(t[0], t[-1])

@@ -1,0 +1,119 @@
+# BRITE active operations over three orbits (reference section 10): each orbit a slew to a new
+# inertially fixed star field and a 15 min observation of it. PID controller, wheels biased at
+# 40 rad/s, magnetorquer momentum dumping, every disturbance on. Requirements AC.10-AC.13 and
+# DET-BRITE (requirements/brite.yaml). Sources: GNB ADCS reference sections 1, 4-10. Every
+# figure the source does not give is marked ASSUMPTION with its reason.
+name: brite_observe
+description: >
+  Three orbits (17,700 s) of BRITE-Toronto's orbit: at the start of each orbit a slew to a new
+  star field, 25 min later a 15 min observation; star tracker, sun sensors, magnetometer, the
+  cascaded EKF, PID control, magnetorquer dumping, all disturbances.
+
+spacecraft:
+  name: BRITE
+  mass_kg: 6.5          # ASSUMPTION: the source says "under 7 kg" for the GNB bus
+  # ASSUMPTION: the source gives no inertia. A 7 kg, 20 cm uniform cube has ~0.047 kg m^2 per
+  # axis (reference section 1); the diagonal is spread +-10 % and products of inertia of
+  # 1-3 % added for a non-uniform bus, so that no body axis is principal. Rotors included.
+  inertia_kg_m2:
+    - [0.0470, 0.0012, -0.0008]
+    - [0.0012, 0.0520, 0.0015]
+    - [-0.0008, 0.0015, 0.0430]
+  wheels:               # three orthogonal wheels (reference section 5)
+    - &wheel
+      axis_b: [1, 0, 0]
+      rotor_inertia_kg_m2: 5.16e-5      # reference section 5
+      # ASSUMPTION: the source gives no maximum torque or speed. 2 mN m and 6000 rpm
+      # (5.16e-5 kg m^2 x 628 rad/s = 32 mN m s) are typical of a 30 mN m s nanosatellite wheel.
+      max_torque_mn_m: 2.0
+      max_speed_rpm: 6000               # ASSUMPTION (above)
+      bias_speed_rad_s: 40.0            # BRITE biases its wheels at 30-50 rad/s (reference section 1)
+      # ASSUMPTION: the source gives the coast-down method, not B; 1e-7 N m s/rad gives a
+      # coast-down time constant J/B of 516 s.
+      viscous_damping_n_m_s: 1.0e-7
+    - {<<: *wheel, axis_b: [0, 1, 0]}
+    - {<<: *wheel, axis_b: [0, 0, 1]}
+  # Sensors of the GNB bus at their reference defaults (reference section 4; each figure the
+  # reference does not give is an ASSUMPTION stated in adcs/sensors/*.py). BRITE carries a star
+  # tracker (70 arcsec per axis; boresight +Z, sun and Earth exclusions: ASSUMPTIONS there),
+  # no gyros. The EKF below reads them; the dumping law reads the magnetometer and the
+  # wheel tachometers.
+  sensors:
+    magnetometer: {}
+    sun_sensors: {}
+    star_tracker: {}
+  # ASSUMPTION: 0.2 A m^2 per axis, typical of nanosatellite torque rods and coils; the
+  # reference says only that three orthogonal magnetorquers dump momentum.
+  magnetorquers: {max_dipole_a_m2: 0.2}
+
+
+body_axes:
+  # ASSUMPTION: the telescope looks along +X, perpendicular to the star tracker's +Z boresight
+  # (the reference gives neither).
+  telescope: [1, 0, 0]
+
+initial:
+  attitude: {quaternion: [0, 0, 0, 1]}
+  rate_deg_s: [0, 0, 0]
+  wheel_speed_rad_s: bias
+
+flight_software:
+  control_period_s: 1.0   # the GNB flight software runs at 1 Hz (reference section 2)
+  # The GNB EKF (reference section 8) on the magnetometer, sun sensors and star tracker,
+  # cascaded; without gyros the filter propagates the rate through the dynamics alone (no bias
+  # states). Its noise figures are the defaults of adcs/fsw/estimator.py (each an ASSUMPTION
+  # stated there). BRITE's filter leans on the star tracker and slow motion (reference 8).
+  estimator:
+    type: ekf
+    update: cascaded
+    estimate_gyro_bias: false
+  # ASSUMPTION: gain 0.002 1/s (the momentum error perpendicular to the field decays in about
+  # 8 min); the reference gives the dumping duty, not a gain.
+  magnetorquer_law: {type: dumping, gain_per_s: 0.002}
+  controller:
+    type: pid             # BRITE uses PID against constant disturbances (reference sections 1, 7)
+    # The reference: slow, settling ~120 s (section 1). ASSUMPTION: 5 % overshoot, as CanX-4&5.
+    settling_time_s: 120.0
+    overshoot_pct: 5.0
+    axis_spread: 0.05     # axes designed for Ts, 0.95 Ts, 0.90 Ts to avoid repeated poles
+
+# ASSUMPTION: the star fields (the reference names none): three attitudes 50-70 deg apart, one
+# per orbit of 5874 s (97.9 min), each held from its slew to the next.
+targets:
+  - time_s: 300.0
+    attitude: {axis: [0, 0, 1], angle_deg: 60}
+  - time_s: 6174
+    attitude: {axis: [1, 1, 0], angle_deg: 50}
+  - time_s: 12048
+    attitude: {axis: [0, 1, 1], angle_deg: -40}
+
+# One 15 min observation per orbit (reference section 10), starting 25 min after each slew
+# (ASSUMPTION: the slew and settling allowance, inside AC.13's budget).
+observations:
+  - {start_s: 1800.0, duration_s: 900.0}
+  - {start_s: 7674, duration_s: 900.0}
+  - {start_s: 13548, duration_s: 900.0}
+
+environment:
+  orbit:
+    # BRITE-Toronto's own orbit (NORAD 40020, 2025-05-13 epoch, 685 km, 97.9 deg, 97.9 min). At
+    # the epoch beta = -36.4 deg: the run starts in an eclipse (688 s left of it), then one
+    # 32 min eclipse per orbit (from t = 4643 s).
+    tle_name: BRITE-TORONTO
+  shadow: {model: conical}
+  disturbances:
+    # Defaults sized for the GNB bus (adcs/config/environment_schema.py states each):
+    # a 0.20 m cube, geometric centre [5, 3, 2] mm from the centre of mass, Cd 2.2,
+    # reflectivities 0.1 specular / 0.1 diffuse, residual dipole 1e-3 A m^2 per axis.
+    gravity_gradient: {enabled: true}
+    aero: {enabled: true}
+    srp: {enabled: true}
+    magnetic: {enabled: true}
+
+simulation:
+  duration_s: 17700       # three orbits of 5874 s
+  step_s: 0.1             # RK4 substep inside each 1 s control frame
+  seed: 1
+
+requirements:
+  - file: ../requirements/brite.yaml
