@@ -272,3 +272,13 @@ def test_margins_are_monotone_in_the_limit(x, l1, l2, metric, comparison):
     m_lo = evaluate(req(metric, (lo, "rad"), comparison=comparison), signals(x)).margin
     m_hi = evaluate(req(metric, (hi, "rad"), comparison=comparison), signals(x)).margin
     assert (m_hi >= m_lo) if comparison == "<=" else (m_hi <= m_lo)
+
+
+def test_the_longest_eclipse_comes_from_the_eclipse_events_when_there_are_some():
+    from verify.windows import longest_eclipse_s
+
+    sun = np.ones(100)
+    sun[20:40] = 0.0
+    events = [Event("eclipse_entry", 19.6), Event("eclipse_exit", 39.9), Event("eclipse_entry", 70.0), Event("eclipse_exit", 75.0)]
+    assert longest_eclipse_s(signals(np.zeros(100), events, sunlit_fraction=(sun, "1"))) == pytest.approx(20.3)
+    assert longest_eclipse_s(signals(np.zeros(100), sunlit_fraction=(sun, "1"))) == 20.0  # samples: 20 of 1 s
