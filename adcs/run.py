@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 import adcs
-from adcs.attitude import principal_angle, quat_to_matrix, rotation_vector
+from adcs.attitude import error_quaternion, principal_angle, quat_to_matrix, rotation_vector
 from adcs.config.build import BuiltScenario, build
 from adcs.config.loader import load_model
 from adcs.config.scenario_schema import Scenario
@@ -71,10 +71,12 @@ def record_to_signals(built: BuiltScenario, record: FlightRecord, provenance: di
     h_i = np.einsum("ntji,ntj->nti", quat_to_matrix(truth.q_bi), h_b)
     env = built.environment
     ch = stage_channels(record)
-    q_bt = record.control.q_bt
+    # the true error: the true attitude against the target (the controller's own view, from its
+    # estimate, is the recorded q_bt; they differ by the determination error)
+    q_bt = error_quaternion(truth.q_bi, record.target.q_ti)
     ch |= {
-        "attitude_error": Channel(principal_angle(q_bt), "rad", "-", "principal angle of q_bt"),
-        "attitude_error_b": Channel(rotation_vector(q_bt), "rad", "body", "rotation vector of q_bt (axis x principal angle)"),
+        "attitude_error": Channel(principal_angle(q_bt), "rad", "-", "principal angle of the true attitude against the target, q_bi (x) q_ti^-1"),
+        "attitude_error_b": Channel(rotation_vector(q_bt), "rad", "body", "rotation vector of the true attitude against the target (axis x angle)"),
         "h_i": Channel(h_i, "N m s", "inertial", "total angular momentum (body + wheels)"),
     }
     if env is not None:
@@ -92,7 +94,7 @@ def record_to_signals(built: BuiltScenario, record: FlightRecord, provenance: di
         }
     for name, axis in built.body_axes_b.items():
         ch[f"pointing_error_{name}"] = Channel(
-            pointing_error(q_bt, axis), "rad", "-", f"angle between body axis {name} {axis.tolist()} and its target"
+            pointing_error(q_bt, axis), "rad", "-", f"angle between body axis {name} {axis.tolist()} and its target (true attitude)"
         )
     thrust = built.guidance.thrust
     kinds = None if thrust is None else ["target_change" if kind == 0 else "target_adjustment" for kind in thrust.row_kind]
@@ -125,7 +127,7 @@ def preview_signals(built: BuiltScenario) -> Signals:
     What requirements are checked against before anything flies."""
     inp = built.inputs
     record = allocate_record(inp.n_members, 0, inp.n_wheels, inp.active_stages())
-    record.truth.q_bi[..., 3] = record.control.q_bt[..., 3] = 1.0  # unit quaternions
+    record.truth.q_bi[..., 3] = record.target.q_ti[..., 3] = record.control.q_bt[..., 3] = 1.0  # unit quaternions
     return record_to_signals(built, record, {})
 
 

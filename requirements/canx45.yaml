@@ -19,13 +19,16 @@ requirements:
     applies_to: [CanX-4&5]
     source: GNB ADCS reference section 9
     rationale: >
-      Read as the 2 % settling time of the thruster pointing error: after each target change, the
-      time after which the error stays within 2 % of the commanded slew angle until the command
-      next changes. The worst target change is the measured value; a change the run (or the next
-      command) cuts short before it settles or 50 s elapse is left out, with a note.
+      Read as the 2 % settling time of the thruster pointing error (true attitude): after each
+      target change, the time after which the error stays within 2 % of the commanded slew angle,
+      judged up to the next change of the command or 150 s after the change, whichever comes
+      first. ASSUMPTION: the 150 s (three times the limit): a slew is a transient, and an
+      excursion of the determination error long into a hold (in eclipse) is AC.07's concern,
+      not the slew's. The worst target change is the measured value; a change the run (or the
+      next command) cuts short before it settles or 50 s elapse is left out, with a note.
     signal: pointing_error_thruster
     trigger: {upon: target_change}
-    metric: {type: settling_time, band_fraction: 0.02}
+    metric: {type: settling_time, band_fraction: 0.02, window: {value: 150, unit: s}}
     comparison: "<="
     limit: {value: 50, unit: s}
 

@@ -118,7 +118,7 @@ CASES = {
     "-inf requirement limit": (REQS, "limit: {value: 50, unit: s}", "limit: {value: -.inf, unit: s}", "requirements[1].limit.value", "finite", None),
     "negative settling limit": (REQS, "limit: {value: 50, unit: s}", "limit: {value: -5, unit: s}", "requirements[1].limit.value", "must be positive", None),
     "window ending before it starts": (
-        REQS, "    trigger: {upon: target_change}\n    metric: {type: settling_time, band_fraction: 0.02}",
+        REQS, "    trigger: {upon: target_change}\n    metric: {type: settling_time, band_fraction: 0.02, window: {value: 150, unit: s}}",
         "    scope: {from_s: 100, to_s: 50}\n    metric: max", "requirements[1].scope.to_s", "must not be before from_s", "scope"),
 }
 

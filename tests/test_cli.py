@@ -167,7 +167,7 @@ def test_report_and_markdown_without_out(root, tmp_path, capsys):
     assert main([str(root / "scenarios" / SLEW), "--report", str(report), "--format", "markdown"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("| requirement | canx45_slew90 |\n|---|---|\n| AC.16 | **PASS** 31 s <= 50 (+19) |")
-    assert "`upon each target_change, the settling time (band 2 % of the step) of |pointing_error_thruster| <= 50 s`" in out
+    assert "`upon each target_change, the settling time (band 2 % of the step, held for up to 150 s) of |pointing_error_thruster| <= 50 s`" in out
     html = report.read_text()
     assert 'id="requirement-matrix"' in html and "upon each target_change" in html
     assert html.count("data:image/png;base64,") >= 3 and "http://" not in html and "https://" not in html

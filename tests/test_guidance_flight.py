@@ -42,7 +42,7 @@ def test_thrust_guidance_fires_on_its_cycle_and_the_event_list_matches_the_signa
     at = np.searchsorted(t, firings)
     np.testing.assert_allclose([e.pointing_error_rad for e in events], s["pointing_error_thruster"][0][at], atol=1e-9)
     # the misalignment jolt is in the external torque while the thrusters burn
-    burning = (t >= 60.0) & (t < 60.0 + built.guidance.firings.duration_s)
+    burning = (t >= 60.0) & (t < 60.0 + built.guidance.firings.durations_s[0])
     assert np.abs(s["ext_torque_b"][0][burning]).max() > 10 * np.abs(s["ext_torque_b"][0][(t > 40) & (t < 60)]).max()
 
 

@@ -10,7 +10,7 @@ import yaml
 from verify.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-MISSIONS = ["canx45_pco.yaml", "canx45_reconfig.yaml", "canx45_ato.yaml", "canx45_ato_canx2.yaml",
+MISSIONS = ["canx45_pco.yaml", "canx45_reconfig.yaml", "canx45_ato.yaml", "canx45_ato_canx2.yaml", "canx45_mission.yaml",
             "brite_passive.yaml", "brite_observe.yaml"]
 
 

@@ -37,6 +37,9 @@ def test_detumble_then_passive_then_active(scenario_variant):
     # B-dot removes rotational energy relative to the field: the body rate falls
     rate = np.degrees(np.linalg.norm(s["omega_b"][0], axis=1))
     assert rate[0] > 2.5 and rate[2990] < 0.5 * rate[0], (rate[0], rate[2990])
-    # active: the 30 deg slew is flown and settles
-    assert np.degrees(s["attitude_error"][0][-1]) < 0.5
+    # active: the 30 deg slew is flown and settles (in the controller's view, from its estimate;
+    # the true error adds the determination error)
+    from adcs.attitude import principal_angle
+
+    assert np.degrees(principal_angle(s["q_bt"][0][-1])) < 0.5 and np.degrees(s["attitude_error"][0][-1]) < 1.0
     assert np.abs(s["wheel_torque_cmd"][0][active]).max() > 0.0

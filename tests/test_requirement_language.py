@@ -282,3 +282,18 @@ def test_the_longest_eclipse_comes_from_the_eclipse_events_when_there_are_some()
     events = [Event("eclipse_entry", 19.6), Event("eclipse_exit", 39.9), Event("eclipse_entry", 70.0), Event("eclipse_exit", 75.0)]
     assert longest_eclipse_s(signals(np.zeros(100), events, sunlit_fraction=(sun, "1"))) == pytest.approx(20.3)
     assert longest_eclipse_s(signals(np.zeros(100), sunlit_fraction=(sun, "1"))) == 20.0  # samples: 20 of 1 s
+
+
+def test_a_settling_window_bounds_how_long_the_band_must_hold():
+    """Settled at 20 s, then a brief excursion at 150 s: without a window the settling ends
+    after the excursion; with a 100 s window the excursion is outside the judged span."""
+    t = np.arange(300.0)
+    x = np.exp(-t / 5.0)
+    x[150] = 0.5
+    events = [Event("target_change", 0.0, {"x": 1.0})]
+    settle = {"type": "settling_time", "band_fraction": 0.02}
+    unbounded = evaluate(req(settle, (50, "s"), trigger={"upon": "target_change"}), signals(x, events))
+    bounded = evaluate(req(settle | {"window": {"value": 100, "unit": "s"}}, (50, "s"), trigger={"upon": "target_change"}),
+                       signals(x, events))
+    assert unbounded.value == 151.0 and unbounded.verdict == "fail"
+    assert bounded.value == 20.0 and bounded.verdict == "pass"

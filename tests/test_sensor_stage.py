@@ -89,8 +89,12 @@ def test_dumping_pulls_the_wheel_momentum_to_its_bias_over_an_orbit(scenario_var
     assert err[-1] < 0.2 * err[0]
     assert err_off[-1] > 0.9 * err_off[0]
     assert np.abs(signals["dipole_b"][0]).max() <= 0.2 + 1e-15
-    # the attitude loop holds the attitude meanwhile
-    assert np.degrees(signals["attitude_error"][0]).max() < 1.0
+    # the attitude loop holds the attitude meanwhile: the error it sees (from its estimate) stays
+    # small; the true error adds the determination error (about 1 deg at most in eclipse)
+    from adcs.attitude import principal_angle
+
+    assert np.degrees(principal_angle(signals["q_bt"][0])).max() < 1.0
+    assert np.degrees(signals["attitude_error"][0]).max() < 1.5
 
 
 def test_bdot_detumbles_a_5_deg_s_tumble_within_a_few_orbits(scenario_variant):

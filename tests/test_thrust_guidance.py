@@ -66,7 +66,7 @@ def test_cycle_timing():
     np.testing.assert_array_equal(schedule.times_s, expected)
     np.testing.assert_array_equal(schedule.row_kind, np.tile([0, 1, 2, 3], n_cycles))
     np.testing.assert_array_equal(firings.times_s, t_c + 60.0)
-    assert firings.duration_s == 2.0
+    assert np.all(firings.durations_s == 2.0)
     assert schedule.thrust_i.shape == (4, 4 * n_cycles, 3) and firings.torque_b_n_m.shape == (4, n_cycles, 3)
     np.testing.assert_allclose(np.linalg.norm(schedule.thrust_i, axis=-1), 1.0, atol=1e-15)
     # exactly at a cycle boundary the next cycle is not in the run
@@ -165,7 +165,7 @@ def test_firing_torques():
                                phase="reconfiguration")
     _, firings = _run(cfg, duration_s=65.0 * 3)
     np.testing.assert_allclose(firings.torque_b_n_m, np.broadcast_to([0.0, 0.12e-3, 0.16e-3], (4, 3, 3)), rtol=1e-12)
-    assert firings.duration_s == PHASE_PRESETS["reconfiguration"]["firing_duration_s"]
+    assert np.all(firings.durations_s == PHASE_PRESETS["reconfiguration"]["firing_duration_s"])
 
 
 def test_first_shift_starts_from_the_initial_body_axis():
@@ -216,7 +216,7 @@ def _piecewise(times, values, t):
 def test_add_firings():
     base_times = np.array([0.0, 61.0, 100.0])
     base = np.random.default_rng(1).normal(size=(2, 3, 3)) * 1e-4
-    firings = ThrusterFirings(np.array([60.0, 61.5, 125.0]), np.random.default_rng(2).normal(size=(2, 3, 3)) * 1e-5, 2.0)
+    firings = ThrusterFirings(np.array([60.0, 61.5, 125.0]), np.random.default_rng(2).normal(size=(2, 3, 3)) * 1e-5, np.full(3, 2.0))
     times, merged = add_firings(base_times, base, firings)
     assert np.all(np.diff(times) > 0)
     t = np.arange(0.0, 140.0, 0.1)
@@ -273,7 +273,7 @@ def test_thrust_events_between_samples_and_outside_the_run():
     t = np.array([0.0, 1.0, 2.0])
     angles = np.array([0.0, 0.02, 0.04])  # body turning about +Z at 0.02 rad/s
     q = quat_from_axis_angle([0.0, 0.0, 1.0], -angles)[None]  # C_bi for the body turned by +angle
-    firings = ThrusterFirings(np.array([0.5, 1.25, 5.0]), np.zeros((1, 3, 3)), 1.0)
+    firings = ThrusterFirings(np.array([0.5, 1.25, 5.0]), np.zeros((1, 3, 3)), np.ones(3))
     thrust_times = np.array([1.0])
     thrust = np.array([[[1.0, 0.0, 0.0]]])
     events = thrust_events(t, firings, thrust_times, thrust, q)[0]
@@ -318,3 +318,25 @@ def test_sign_jumps_over_the_operating_profile():
     assert counts["original"][0] >= 20 and counts["original"][1] >= 3
     assert counts["modified"][1] == 0
     assert 0 < counts["modified"][0] < counts["original"][0] / 3
+
+
+def test_mission_phases_run_back_to_back_continuing_the_thrust_vector_and_the_draws():
+    """Phases in one run: each flies its whole cycles up to the next phase's start, the next
+    continues from its last thrust vector, and the draws of a later phase are its own (the cycle
+    count continues), equal to those of the same cycles in a one-phase run."""
+    from adcs.fsw.thrust_guidance import generate_phases
+
+    keys = member_keys(SEED, range(3))
+    pco = ThrustGuidanceConfig(phase="pco").settings()
+    ato = ThrustGuidanceConfig(phase="ato", start_time_s=65.0 * 10 + 20.0).settings()  # 20 s past a cycle: not whole
+    schedule, firings = generate_phases([pco, ato], keys, 65.0 * 10 + 20.0 + 65.0 * 5, np.array([1.0, 0.0, 0.0]))
+    assert firings.times_s.size == 10 + 5 and np.all(np.diff(firings.times_s) > 0)
+    assert np.all(firings.durations_s[:10] == 2.0) and np.all(firings.durations_s[10:] == 1.0)  # each phase's own burn
+    alone, alone_firings = generate(pco, keys, 65.0 * 10, np.array([1.0, 0.0, 0.0]))
+    assert np.array_equal(schedule.thrust_i[:, :alone.times_s.size], alone.thrust_i)  # the PCO part unchanged
+    # the ATO part starts from the PCO part's last vector; its first shift is an ATO-sized turn
+    first_ato = alone.times_s.size
+    shift = np.degrees(np.arccos(np.clip(np.sum(schedule.thrust_i[:, first_ato] * alone.thrust_i[:, -1], axis=-1), -1, 1)))
+    assert np.all(shift <= 20.0 + 1e-9) and schedule.times_s[first_ato] == 65.0 * 10 + 20.0
+    # the torque draws of cycle 10 onward are cycle 10's, not cycle 0's again
+    assert not np.allclose(firings.torque_b_n_m[:, 10], alone_firings.torque_b_n_m[:, 0])

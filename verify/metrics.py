@@ -142,7 +142,8 @@ def settling_time(t_s: np.ndarray, x: np.ndarray, t0: float, t_end: float, band:
 def _settling(spec, seg: Segment) -> Measure:
     """Per trigger: the settling time within the band (band_fraction of the event's step in the
     signal, or absolute) in the window from the event to just before the signal's command next
-    changes (any event with a step in it) or the run's end; the worst trigger's time."""
+    changes (any event with a step in it), the run's end, or ``window`` after the event, whichever
+    comes first; the worst trigger's time."""
     t, limit_s = seg.t_s, seg.limit_si
     triggers = [e for e in seg.events if spec.band is not None or seg.signal in e.steps]
     if not triggers:
@@ -150,6 +151,8 @@ def _settling(spec, seg: Segment) -> Measure:
     per_event, hlines, vlines, windows, unjudged, settled_all = [], [], [], [], [], True
     for event in triggers:
         t_end = next((c - 1e-6 for c in seg.changes if c > event.time_s + 1e-9), float(t[-1]))
+        if spec.window is not None:
+            t_end = min(t_end, event.time_s + spec.window.si)
         band = spec.band.si if spec.band is not None else spec.band_fraction * event.steps[seg.signal]
         result = settling_time(t, seg.x, event.time_s, t_end, band)
         windows.append((event.time_s, t_end))
@@ -241,6 +244,7 @@ METRICS: dict[str, MetricDef] = {
                            "over the events of", level=True),
     "settling_time": MetricDef(_settling, "s", lambda s: "the settling time (band "
                                + (f"{100 * s.band_fraction:g} % of the step" if s.band is None else f"{s.band.value:g} {s.band.unit}")
+                               + ("" if s.window is None else f", held for up to {s.window.value:g} {s.window.unit}")
                                + ") of", level=False),
     "lock_duration": MetricDef(_lock_duration, "s",
                                lambda s: f"the longest interval within {s.bound.value:g} {s.bound.unit} of", level=False),

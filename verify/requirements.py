@@ -140,11 +140,13 @@ class AtEvents(_Magnitude):
 
 class SettlingTime(_Magnitude):
     """Time after each trigger after which |signal| stays within the band until the command next
-    changes: band_fraction of the commanded step (2 %), or an absolute band."""
+    changes (or, with ``window``, until that long after the trigger): band_fraction of the
+    commanded step (2 %), or an absolute band."""
 
     type: Literal["settling_time"]
     band_fraction: float | None = Field(None, gt=0, lt=1)
     band: Quantity | None = None
+    window: Duration | None = Field(None, description="how long after each trigger the band must hold at most")
 
     @model_validator(mode="after")
     def _one_band(self):

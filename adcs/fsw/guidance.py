@@ -22,7 +22,7 @@ from typing import Annotated, Literal, NamedTuple, Union
 
 import numpy as np
 from numba import njit
-from pydantic import Field, field_validator, model_validator
+from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 
 from adcs.batching import batched, shared
 from adcs.channels import ChannelSpec
@@ -111,10 +111,28 @@ class ThrustVectorLawConfig(ConfigModel):
                     "quaternions composed directly with the reference's sign continuity (adcs.fsw.target_laws).")
     schedule: list[ThrustVectorRow] | None = Field(
         default=None, description="Explicit thrust vectors, strictly ascending in time (exclusive with generator).")
-    generator: ThrustGuidanceConfig | None = Field(
-        default=None, description="The formation-flying target generator of reference section 10 (exclusive with schedule).")
+    generator: Annotated[
+        Union[Annotated[ThrustGuidanceConfig, Tag("one")], Annotated[list[ThrustGuidanceConfig], Tag("phases")]],
+        Discriminator(lambda v: "phases" if isinstance(v, list) else "one"),
+    ] | None = Field(
+        default=None, description="The formation-flying target generator of reference section 10 (exclusive with "
+                                  "schedule); a list: mission phases back to back, each from its start_time_s.")
 
     _ascending = field_validator("schedule")(lambda rows: strictly_ascending(rows))
+
+    @field_validator("generator")
+    @classmethod
+    def _phases_ascending(cls, generator):
+        if isinstance(generator, list):
+            if not generator:
+                raise ValueError("a list of mission phases needs at least one")
+            starts = [g.start_time_s for g in generator]
+            if any(b <= a for a, b in zip(starts, starts[1:])):
+                raise ValueError(f"the phases' start_time_s must be strictly ascending, got {starts}")
+            for i, (a, b) in enumerate(zip(generator, generator[1:])):
+                if b.start_time_s - a.start_time_s < a.cycle_s:
+                    raise ValueError(f"phase {i} ({a.phase}) has no whole {a.cycle_s:g} s cycle before phase {i + 1} starts")
+        return generator
 
     @model_validator(mode="after")
     def _one_source(self):
@@ -195,7 +213,7 @@ def targets_from_config(targets, q_initial, n_members: int) -> TargetParams:
 
 
 def _empty_firings(n_members: int) -> ThrusterFirings:
-    return ThrusterFirings(shared(np.zeros(0)), np.zeros((n_members, 0, 3)), 0.0)
+    return ThrusterFirings(shared(np.zeros(0)), np.zeros((n_members, 0, 3)), shared(np.zeros(0)))
 
 
 def target_law_from_config(

@@ -59,7 +59,7 @@ FIRING_COUNTER + c (direction). Everything is computed once in Python before fli
 vectorised over members; the sequence over cycles is a loop (each vector turns the previous).
 
 Outputs: :class:`ThrustSchedule` (times (K,), thrust_i (N, K, 3)) for the thrust-vector target
-law (adcs.fsw.guidance), :class:`ThrusterFirings` (times (F,), torque_b_n_m (N, F, 3), duration)
+law (adcs.fsw.guidance), :class:`ThrusterFirings` (times (F,), torque_b_n_m (N, F, 3), durations (F,))
 to merge into the scheduled external torque (:func:`add_firings`), and after flight
 :func:`thrust_events` (pointing of the thruster axis at each firing, requirement AC.17).
 """
@@ -263,11 +263,11 @@ class ThrustSchedule(NamedTuple):
 
 
 class ThrusterFirings(NamedTuple):
-    """Thruster firings: a body torque torque_b_n_m[n, f] over [times_s[f], times_s[f] + duration_s)."""
+    """Thruster firings: a body torque torque_b_n_m[n, f] over [times_s[f], times_s[f] + durations_s[f])."""
 
     times_s: np.ndarray  # (F,) ascending, shared by the batch
     torque_b_n_m: np.ndarray  # (N, F, 3)
-    duration_s: float
+    durations_s: np.ndarray  # (F,)
 
 
 class ThrustEvent(NamedTuple):
@@ -351,18 +351,22 @@ def body_x_inertial(q_bi) -> np.ndarray:
 
 
 def generate(
-    settings: GeneratorSettings, member_keys, duration_s: float, initial_thrust_i
+    settings: GeneratorSettings, member_keys, duration_s: float, initial_thrust_i, *, first_cycle: int = 0,
+    whole_cycles: bool = False,
 ) -> tuple[ThrustSchedule, ThrusterFirings]:
-    """The thrust-vector schedule and the firings of the cycles that start before ``duration_s``,
-    for the members with noise keys ``member_keys`` (N,) (adcs.noise.member_keys), each starting
-    from its row of ``initial_thrust_i`` ((N, 3) or (3,), normalised here)."""
+    """The thrust-vector schedule and the firings of the cycles that start before ``duration_s``
+    (``whole_cycles``: that also end by it), for the members with noise keys ``member_keys`` (N,)
+    (adcs.noise.member_keys), each starting from its row of ``initial_thrust_i`` ((N, 3) or (3,),
+    normalised here). ``first_cycle``: the number of the first cycle in the draws' counters (a
+    later phase of a mission continues the count, so its draws are its own)."""
     s = settings
     keys = np.atleast_1d(np.asarray(member_keys, dtype=np.uint64))
     n = keys.shape[0]
     t_prev = _unit(np.array(np.broadcast_to(np.asarray(initial_thrust_i, dtype=np.float64), (n, 3))))
-    n_cycles = max(0, int(math.ceil((duration_s - s.start_time_s) / s.cycle_s - 1e-12)))
+    span = (duration_s - s.start_time_s) / s.cycle_s
+    n_cycles = max(0, int(math.floor(span + 1e-9) if whole_cycles else math.ceil(span - 1e-12)))
     n_adj = len(s.adjustment_times_s)
-    cycles = np.arange(n_cycles, dtype=np.uint64)
+    cycles = np.arange(first_cycle, first_cycle + n_cycles, dtype=np.uint64)
     # draws, (N, C) each; counters as in the module docstring
     u_shift = _uniforms(keys, 2 * cycles)
     u_axis = _uniforms(keys, 2 * cycles + 1)
@@ -394,22 +398,51 @@ def generate(
     firings = ThrusterFirings(
         times_s=shared(t_c + s.firing_time_s),
         torque_b_n_m=np.array(s.firing_torque_n_m * direction, dtype=np.float64, order="C").reshape(n, n_cycles, 3),
-        duration_s=float(s.firing_duration_s),
+        durations_s=shared(np.full(n_cycles, s.firing_duration_s)),
     )
     return ThrustSchedule(shared(times), np.ascontiguousarray(thrust), kind), firings
 
 
-def thrust_guidance_from_config(
-    cfg: ThrustGuidanceConfig, member_keys, duration_s: float, q_initial_bi
+def generate_phases(
+    phases: list[GeneratorSettings], member_keys, duration_s: float, initial_thrust_i
 ) -> tuple[ThrustSchedule, ThrusterFirings]:
-    """:func:`generate` from the validated section; the first shift starts from
-    ``initial_thrust_i`` or, absent, from the body +X axis of the initial attitude q_initial_bi
-    ((4,) or (N, 4))."""
+    """Mission phases back to back: phase i flies the whole cycles that fit between its
+    start_time_s and the next phase's (the last: the cycles that start before ``duration_s``),
+    each continuing from the previous phase's last thrust vector and its cycle count."""
+    schedules, firings, start, first = [], [], initial_thrust_i, 0
+    for i, phase in enumerate(phases):
+        last = i == len(phases) - 1
+        end = duration_s if last else phases[i + 1].start_time_s
+        schedule, fired = generate(phase, member_keys, end, start, first_cycle=first, whole_cycles=not last)
+        schedules.append(schedule)
+        firings.append(fired)
+        first += fired.times_s.size
+        if schedule.times_s.size:
+            start = schedule.thrust_i[:, -1]
+    return (
+        ThrustSchedule(shared(np.concatenate([x.times_s for x in schedules])),
+                       np.ascontiguousarray(np.concatenate([x.thrust_i for x in schedules], axis=1)),
+                       np.concatenate([x.row_kind for x in schedules])),
+        ThrusterFirings(shared(np.concatenate([f.times_s for f in firings])),
+                        np.ascontiguousarray(np.concatenate([f.torque_b_n_m for f in firings], axis=1)),
+                        shared(np.concatenate([f.durations_s for f in firings]))),
+    )
+
+
+def thrust_guidance_from_config(
+    cfg: ThrustGuidanceConfig | list[ThrustGuidanceConfig], member_keys, duration_s: float, q_initial_bi
+) -> tuple[ThrustSchedule, ThrusterFirings]:
+    """:func:`generate` (a list of sections: :func:`generate_phases`) from the validated
+    configuration; the first shift starts from the first section's ``initial_thrust_i`` or,
+    absent, from the body +X axis of the initial attitude q_initial_bi ((4,) or (N, 4))."""
+    sections = cfg if isinstance(cfg, list) else [cfg]
     n = np.atleast_1d(np.asarray(member_keys)).shape[0]
-    if cfg.initial_thrust_i is not None:
-        start = batched(cfg.initial_thrust_i, n)
+    if sections[0].initial_thrust_i is not None:
+        start = batched(sections[0].initial_thrust_i, n)
     else:
         start = np.array(np.broadcast_to(body_x_inertial(q_initial_bi), (n, 3)))
+    if isinstance(cfg, list):
+        return generate_phases([c.settings() for c in sections], member_keys, duration_s, start)
     return generate(cfg.settings(), member_keys, duration_s, start)
 
 
@@ -433,7 +466,7 @@ def add_firings(times_s, torque_b_n_m, firings: ThrusterFirings) -> tuple[np.nda
     torque = np.asarray(torque_b_n_m, dtype=np.float64)
     if firings.times_s.size == 0:
         return shared(times_s), np.array(torque, order="C")
-    starts, ends = firings.times_s, firings.times_s + firings.duration_s
+    starts, ends = firings.times_s, firings.times_s + firings.durations_s
     grid = np.unique(np.concatenate([times_s, starts, ends]))
     index = _in_force(times_s, grid)
     merged = np.where((index >= 0)[None, :, None], torque[:, np.maximum(index, 0)], 0.0)

@@ -1,10 +1,12 @@
 # Controller comparison study (flight-software issue; GNB ADCS reference section 7): the same
 # six 30-90 deg slews on the non-linear plant (Sinclair wheels at their reference defaults,
-# 25 rad/s bias, truth estimator to isolate the controller) with the pd design. Compare
+# 25 rad/s bias) with the mission's models in its orbit (CanX-4's: sensors, the cascaded EKF,
+# every disturbance, magnetorquer dumping; the 760 s lie in sunlight, before the first
+# eclipse), with the pd design. Compare
 # findings.txt (settling and overshoot per slew) and controller_design.txt across
 # controller_pd.yaml, controller_lqr.yaml and controller_butterworth.yaml.
 name: controller_pd
-description: Six 30-90 deg slews, pd controller, truth estimator, free space.
+description: Six 30-90 deg slews, pd controller, the mission's models in CanX-4's orbit (EKF, sensors, disturbances).
 
 spacecraft:
   name: CanX-4&5
@@ -30,6 +32,13 @@ spacecraft:
       viscous_damping_n_m_s: 1.0e-7
     - {<<: *wheel, axis_b: [0, 1, 0]}
     - {<<: *wheel, axis_b: [0, 0, 1]}
+  # The mission's sensors at their reference defaults (as canx45_ato.yaml): gyros, magnetometer,
+  # sun sensors; 0.2 A m^2 magnetorquers (ASSUMPTION, as there).
+  sensors:
+    gyro: {}
+    magnetometer: {}
+    sun_sensors: {}
+  magnetorquers: {max_dipole_a_m2: 0.2}
 
 body_axes:
   thruster: [1, 0, 0]     # +X face carries the thrusters (reference section 1)
@@ -42,7 +51,8 @@ initial:
 
 flight_software:
   control_period_s: 1.0
-  estimator: truth
+  estimator: {type: ekf, update: cascaded, gyro_power_cycle_s: 3000}   # the mission's filter (canx45_ato.yaml)
+  magnetorquer_law: {type: dumping, gain_per_s: 0.002}                # ASSUMPTION, as canx45_ato.yaml
   controller:
     type: pd              # per-axis pole placement, the design the source chose (reference section 7)
     settling_time_s: 30.0 # the bundled slew scenarios' design choice (canx45_slew90.yaml says why)
@@ -56,6 +66,18 @@ targets:                  # six slews of 30-90 deg about changing axes, 120 s ap
   - {time_s: 370.0, attitude: {axis: [0.577, 0.577, 0.577], angle_deg: -60}}
   - {time_s: 490.0, attitude: {axis: [0, 0, 1], angle_deg: 0}}
   - {time_s: 610.0, attitude: {axis: [0.6, -0.8, 0], angle_deg: 90}}
+
+environment:
+  orbit:
+    # The mission's orbit: CanX-4's own (NORAD 40055, 2025-10-26 epoch); at the epoch beta =
+    # -45.4 deg, the first eclipse at t = 1581 s (after this run).
+    tle_name: CANX-4
+  shadow: {model: conical}
+  disturbances:   # all four at the defaults of adcs/config/environment_schema.py (as the missions)
+    gravity_gradient: {enabled: true}
+    aero: {enabled: true}
+    srp: {enabled: true}
+    magnetic: {enabled: true}
 
 simulation:
   duration_s: 760

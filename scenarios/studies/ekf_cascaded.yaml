@@ -88,11 +88,9 @@ targets:
 
 environment:
   orbit:
-    # All GNB simulations flew CanX-2's orbit (reference section 3). The 2017 set is closest
-    # to the source's era, but at its epoch the sun is 67 deg out of the orbit plane and the
-    # orbit has no eclipse for four months; the 2024 set at its epoch has beta = 45 deg and a
-    # 30 min eclipse per orbit, near the source's "eclipses up to about 35 min".
-    tle_name: CANX-2 (2024
+    # The mission's orbit (canx45_ato.yaml): CanX-4's own (NORAD 40055, 2025-10-26 epoch, 624 km,
+    # 97.3 min); at the epoch beta = -45.4 deg, one 29.4 min eclipse per orbit from t = 1581 s.
+    tle_name: CANX-4
   shadow: {model: conical}
   disturbances:
     # Defaults sized for the GNB bus (adcs/config/environment_schema.py states each):
@@ -104,7 +102,7 @@ environment:
     magnetic: {enabled: true}
 
 simulation:
-  duration_s: 5800
+  duration_s: 5840      # one orbit of CanX-4 (97.3 min)
   step_s: 0.1
   seed: 1
 

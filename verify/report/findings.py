@@ -9,7 +9,9 @@ From the recorded signals only (adcs.signals), per batch member:
   (only with ``error_quaternion: as_computed``: the controller then drives the long way round);
 - slews: per target change, the 2 % settling time of the attitude error and the overshoot, the
   largest excursion past the target along the slew's axis, as a fraction of the slew;
-- thruster firings: the pointing error at each firing (AC.17's measure).
+- thruster firings: the pointing error at each firing (AC.17's measure): RMS, max, mean, std
+  and the fraction within 5 deg.
+:func:`headline` picks the figures a reviewer asks for first (the Markdown matrix shows them).
 """
 
 from __future__ import annotations
@@ -29,7 +31,8 @@ def findings(signals: Signals, member: int = 0) -> dict:
         out["determination"] = {"rms_rad": _rms(err), "max_rad": float(err.max())}
         if "sunlit_fraction" in signals:
             lit = signals["sunlit_fraction"][0] >= 0.5
-            out["determination"] |= {"rms_sunlit_rad": _rms(err[lit]), "rms_eclipse_rad": _rms(err[~lit])}
+            out["determination"] |= {"rms_sunlit_rad": _rms(err[lit]), "rms_eclipse_rad": _rms(err[~lit]),
+                                     "max_eclipse_rad": float(err[~lit].max()) if (~lit).any() else float("nan")}
     q_ti, q_bt = signals["q_ti"][member], signals["q_bt"][member]
     flips = np.nonzero(np.sum(q_ti[1:] * q_ti[:-1], axis=1) < 0)[0] + 1
     jumps = np.linalg.norm(np.diff(q_bt, axis=0), axis=1)
@@ -69,12 +72,44 @@ def findings(signals: Signals, member: int = 0) -> dict:
     if firings and "pointing_error_thruster" in signals:
         at = [int(np.argmin(np.abs(t - e.time_s))) for e in firings]
         values = signals["pointing_error_thruster"][member][at]
-        out["firings"] = {"count": len(at), "rms_rad": _rms(values), "max_rad": float(values.max())}
+        out["firings"] = {"count": len(at), "rms_rad": _rms(values), "max_rad": float(values.max()),
+                          "mean_rad": float(values.mean()), "std_rad": float(values.std()),
+                          "fraction_within_5deg": float(np.mean(values <= np.radians(5.0)))}
     return out
 
 
 def _rms(x) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if np.size(x) else float("nan")
+
+
+def headline(found: dict) -> dict[str, str]:
+    """The figures a reviewer asks for first, as text by row name (degrees and seconds); rows
+    the run has nothing for are left out."""
+    deg, rows = np.degrees, {}
+    d = found.get("determination")
+    if d:
+        rows["determination error RMS [deg]"] = f"{deg(d['rms_rad']):.3f}"
+        if "rms_sunlit_rad" in d:
+            rows["determination error RMS sunlit / eclipse [deg]"] = f"{deg(d['rms_sunlit_rad']):.3f} / {deg(d['rms_eclipse_rad']):.3f}"
+            rows["determination error max in eclipse [deg]"] = f"{deg(d['max_eclipse_rad']):.3f}"
+    f = found.get("firings")
+    if f:
+        rows["thruster error at firing mean / std [deg]"] = f"{deg(f['mean_rad']):.2f} / {deg(f['std_rad']):.2f} ({f['count']} firings)"
+        rows["firings within 5 deg"] = f"{100 * f['fraction_within_5deg']:.1f} %"
+    slews = found.get("slews")
+    if slews:
+        settled = [x["settling_time_s"] for x in slews if x["settled"]]
+        rows["slews (attitude error) settled to 2 % and held to the next command"] = f"{len(settled)} of {len(slews)}"
+        if settled:
+            rows["their settling time median / max [s]"] = f"{np.median(settled):.0f} / {max(settled):.0f}"
+        over = [100 * x["overshoot_fraction"] for x in slews]
+        rows["slew overshoot mean / max [%]"] = f"{np.mean(over):.1f} / {max(over):.1f}"
+    target = found.get("target")
+    if target:
+        rows["target sign flips; error-quaternion jumps > 0.5"] = f"{target['sign_flips']}; {target['error_quaternion_jumps_over_0.5']}"
+        if target["frames_error_eta_negative"]:
+            rows["frames driven the long way (eta < 0)"] = str(target["frames_error_eta_negative"])
+    return rows
 
 
 def findings_text(found: dict) -> str:

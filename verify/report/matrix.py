@@ -3,6 +3,7 @@ for the terminal (coloured there) or as a Markdown table for pasting into a revi
 
 from __future__ import annotations
 
+from verify.report.findings import headline
 from verify.verdicts import BatchVerdict, Verdict
 
 _ANSI = {"pass": "\033[32m", "fail": "\033[31m", "untested": "\033[33m", "error": "\033[35m"}
@@ -82,4 +83,11 @@ def markdown_matrix(runs: list[dict]) -> str:
     notes = _notes(runs)
     if notes:
         out += ["", "Notes:", ""] + [f"- {esc(n)}" for n in notes]
+    figures = [headline(run.get("findings", {})) for run in runs]
+    names = [name for rows in figures for name in rows]
+    names = list(dict.fromkeys(names))
+    if names:
+        out += ["", "Headline figures (batch member 0):", "", "| figure | " + " | ".join(esc(h) for h in headers[1:]) + " |",
+                "|" + "---|" * len(headers)]
+        out += ["| " + esc(n) + " | " + " | ".join(esc(rows.get(n, "-")) for rows in figures) + " |" for n in names]
     return "\n".join(out)
