@@ -1,6 +1,8 @@
 # CanX-4&5's mission phases back to back in one run: a day of formation flying in CanX-4's orbit
 # (8 h PCO, a 2 h reconfiguration, ATO for the rest), every model on, as canx45_ato.yaml. The
 # source's simulator could not afford a full mission (reference section 3: 6000 s took 120 s).
+# Measured (benchmarks/bench_missions.py, 2 cores, warm caches): the 86,400 s fly in 1.14 s
+# (75,800 simulated s per wall s); the whole command takes 9.5 s, the report with --out longer.
 # Every figure the source does not give is marked ASSUMPTION with its reason (here or in the
 # module that defines its default).
 name: canx45_mission
