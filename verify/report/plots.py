@@ -65,10 +65,12 @@ def plot_requirement(v: Verdict, signals: Signals, path, *, scenario_name: str) 
             ax.axvspan(a, b, color="tab:blue", alpha=0.18, zorder=0, lw=0, label="worst segment" if i == 0 else None)
     if "sunlit_fraction" in signals:
         _shade_eclipses(ax, t, signals["sunlit_fraction"][0])
-    triggers = ev.get("triggers", [])
-    for i, tt in enumerate(triggers[:200]):
-        ax.axvline(tt, color="k", lw=0.6, ls=":", label="trigger" if i == 0 else None)
     o = ev.get("overlays", {})
+    triggers = ev.get("triggers", [])
+    framed = len(o.get("windows", [])) > 3  # the axes will frame one window (below)
+    if len(triggers) <= 40 or framed:  # more across the whole run would hide the signal
+        for i, tt in enumerate(triggers):
+            ax.axvline(tt, color="k", lw=0.6, ls=":", label="trigger" if i == 0 else None)
     if ev.get("level") and ev.get("metric_unit") == "signal":
         ax.axhline(from_si(ev["limit_si"], unit), color="tab:red", ls="--", lw=1.2, label=f"limit {v.limit:.4g} {v.unit}")
     if "bound" in o:
