@@ -14,6 +14,7 @@ import numpy as np  # noqa: E402
 from adcs.config.units import from_si  # noqa: E402
 from adcs.signals import Signals  # noqa: E402
 from verify.verdicts import Verdict  # noqa: E402
+from verify.windows import intervals  # noqa: E402
 
 #: how a signal's SI unit is shown on a plot axis
 DISPLAY_UNIT = {"rad": "deg", "rad/s": "deg/s", "N m": "mN m", "N m s": "mN m s", "T": "uT"}
@@ -158,10 +159,10 @@ def _display_unit(v: Verdict, ev: dict) -> str:
 
 def _shade_eclipses(ax, t_s, sunlit, *, label=True):
     """Umbra dark, penumbra light, from the sunlit fraction (1 sun, 0 umbra)."""
+    dt = float(t_s[1] - t_s[0]) if t_s.size > 1 else 0.0
     for mask, colour, name in ((sunlit < 1e-9, "0.55", "umbra"), ((sunlit > 1e-9) & (sunlit < 1 - 1e-9), "0.8", "penumbra")):
-        edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(int), 0]))
-        for i, (a, b) in enumerate(zip(edges[::2], edges[1::2])):
-            ax.axvspan(t_s[a], t_s[min(b, t_s.size - 1)], color=colour, alpha=0.5, lw=0, zorder=0,
+        for i, (a, b) in enumerate(intervals(t_s, mask)):  # each span to the next sample: no gaps between spans
+            ax.axvspan(a, min(b + dt, float(t_s[-1])), color=colour, alpha=0.5, lw=0, zorder=0,
                        label=name if (label and i == 0) else None)
 
 

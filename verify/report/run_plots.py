@@ -11,6 +11,7 @@ import numpy as np  # noqa: E402
 from adcs.config.units import RPM, from_si  # noqa: E402
 from adcs.signals import Signals  # noqa: E402
 from verify.report.plots import DISPLAY_UNIT, _shade_eclipses  # noqa: E402
+from verify.windows import intervals  # noqa: E402
 
 #: the sensor-availability channels of the wheels plot and their row labels
 VALID_CHANNELS = {"gyro_valid": "gyros", "mag_valid": "magnetometer", "st_valid": "star tracker", "sun_meas_valid": "sun sensors"}
@@ -72,12 +73,6 @@ def plot_attitude(signals: Signals, path, *, scenario_name: str, member: int = 0
     return path
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """(first index, count) of each run of True in ``mask``."""
-    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(int), 0]))
-    return [(int(a), int(b - a)) for a, b in zip(edges[::2], edges[1::2])]
-
-
 def plot_wheels(signals: Signals, path, *, scenario_name: str, member: int = 0):
     """Wheel speeds (rad/s, rpm on the right), commanded and delivered motor torques, and the
     availability of every fitted sensor; target changes marked, eclipses shaded. ``path``: a
@@ -108,7 +103,7 @@ def plot_wheels(signals: Signals, path, *, scenario_name: str, member: int = 0):
         ax = axes[2]
         dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0
         for row, name in enumerate(valid):
-            spans = [(t[a], n * dt) for a, n in _runs(signals[name][member] > 0)]
+            spans = [(a, b - a + dt) for a, b in intervals(t, signals[name][member] > 0)]
             ax.broken_barh(spans, (row - 0.35, 0.7), color="tab:green")
         ax.set_yticks(range(len(valid)), [f"{VALID_CHANNELS[n]} ({n})" for n in valid], fontsize=8)
         ax.set_ylim(len(valid) - 0.5, -0.5)
