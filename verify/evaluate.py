@@ -86,7 +86,7 @@ def evaluate(req: Requirement, signals: Signals, *, member: int = 0) -> Verdict:
     _, worst_i, worst = min(scored, key=lambda s: s[0])
     evidence |= {
         "worst_segment": worst_i, "worst_time_s": worst.worst_time_s, "overlays": _merged([m.overlays for m in measures]),
-        "per_event": [p for m in measures for p in m.per_event], "per_segment": [m.value for m in measures],
+        "per_event": [p for m in measures for p in m.per_event],
     }
     if worst.worst_time_s is not None and x.ndim == 1:
         evidence["worst_value_si"] = float(x[sample_at(signals.t_s, worst.worst_time_s)])

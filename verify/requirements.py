@@ -219,10 +219,6 @@ class Requirement(Strict):
             raise FieldError(("limit", "value"), f"a settling time limit must be positive, got {self.limit.value:g}")
         return self
 
-    @property
-    def limit_unit(self) -> str:
-        return self.limit.unit
-
 
 class RequirementFile(Strict):
     requirements: list[Requirement] = Field(min_length=1)

@@ -30,14 +30,17 @@ def sample_at(t_s: np.ndarray, time_s: float) -> int:
     return int(np.searchsorted(t_s, time_s - _EPS))
 
 
+def event_spans(events: list[Event], start: str, end: str, t_end: float) -> list[tuple[float, float]]:
+    """(start time, stop time) from each ``start`` event to the next ``end`` event (or t_end)."""
+    ends = sorted(e.time_s for e in events if e.kind == end)
+    return [(e.time_s, next((t for t in ends if t >= e.time_s), t_end)) for e in events if e.kind == start]
+
+
 def paired_mask(t_s: np.ndarray, events: list[Event], start: str, end: str) -> np.ndarray:
     """Samples from each ``start`` event up to (not including) the next ``end`` event (or the run's end)."""
     mask = np.zeros(t_s.size, dtype=bool)
-    ends = sorted(e.time_s for e in events if e.kind == end)
-    for e in events:
-        if e.kind == start:
-            stop = next((t for t in ends if t >= e.time_s), np.inf)
-            mask |= (t_s >= e.time_s - _EPS) & (t_s < stop - _EPS)
+    for a, b in event_spans(events, start, end, np.inf):
+        mask |= (t_s >= a - _EPS) & (t_s < b - _EPS)
     return mask
 
 
@@ -98,9 +101,7 @@ def orbit_masks(signals: Signals) -> list[np.ndarray]:
 
 def _longest_pair(events: list[Event], start: str, end: str, t_end: float) -> float | None:
     """The longest span from a ``start`` event to the next ``end`` event (or t_end); None if no start."""
-    ends = sorted(e.time_s for e in events if e.kind == end)
-    spans = [next((t for t in ends if t >= e.time_s), t_end) - e.time_s for e in events if e.kind == start]
-    return max(spans) if spans else None
+    return max((b - a for a, b in event_spans(events, start, end, t_end)), default=None)
 
 
 def longest_eclipse_s(signals: Signals) -> float:
