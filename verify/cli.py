@@ -1,4 +1,5 @@
-"""adcs-verify SCENARIO.yaml [MORE.yaml ...] [--out DIR] [--report FILE.html] [--seed N] [--members N] [--format text|markdown]
+"""adcs-verify SCENARIO.yaml [MORE.yaml ...] [--out DIR] [--report FILE.html] [--seed N] [--monte-carlo N | --member K]
+[--workers N | --scheduler ADDRESS] [--format text|markdown]
 
 Exit codes: 0 every requirement passes; 1 any fail, untested or error; 2 bad input (usage,
 YAML, schema: one message per problem naming file, line and field); 3 internal error.
@@ -16,7 +17,7 @@ import argparse
 import sys
 import time
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import adcs
@@ -26,6 +27,7 @@ from adcs.config.loader import ConfigError, FieldError, load_yaml, locate, valid
 from adcs.config.scenario_schema import Scenario
 from adcs.run import preview_signals, run_scenario
 from verify import preflight
+from verify.campaign import Draws, draws_of
 from verify.evaluate import evaluate_batch
 from verify.output import OutputDirError, check_output_dir, check_output_file, write_bytes, write_with
 from verify.report.findings import findings, findings_text
@@ -43,16 +45,22 @@ class Plan:
     path: Path
     scenario: Scenario
     selected: list[preflight.Selected]  # the requirements that apply, with where they are written
-    built: BuiltScenario
+    built: BuiltScenario  # the nominal run, or member ``member`` alone
+    seed: int = 0  # the run seed
+    members: int = 1  # a campaign of members 0..members-1 when > 1 (verify.campaign)
+    member: int | None = None  # one member of the campaign, alone
+    draws: Draws | None = None  # the scenario's dispersions
 
 
-def prepare(path: Path, seed: int | None = None, members: int = 1) -> Plan:
-    """Validate a scenario and the requirement files it names, select the requirements, build
-    the scenario (files it names, controller design, environment) for ``members`` batch members
-    with ``seed`` (None: the scenario's), and check the requirements against what it will
-    record: everything short of flying. Raises ConfigError naming file, line and field."""
+def prepare(path: Path, seed: int | None = None, members: int = 1, member: int | None = None) -> Plan:
+    """Validate a scenario and the requirement files it names, select the requirements, check
+    its dispersions and every member's draws (``members`` of them, or member ``member``), build
+    the nominal run (or that member) with ``seed`` (None: the scenario's), and check the
+    requirements against what it will record: everything short of flying. Raises ConfigError
+    naming file, line and field."""
     data, marks = load_yaml(path)
     scenario = validate(Scenario, data, marks, path)
+    run_seed = scenario.simulation.seed if seed is None else seed
     selected = []
     for i, ref in enumerate(scenario.requirements):
         req_path = (path.parent / ref.file).resolve()
@@ -75,14 +83,22 @@ def prepare(path: Path, seed: int | None = None, members: int = 1) -> Plan:
                 ))
             selected.append(by_id[rid])
     try:
-        built = build(scenario, path.parent, seed=seed, batch_size=members)
+        draws = draws_of(path, data, marks, scenario, run_seed)
+        if member is not None:
+            built = build(scenario, path.parent, seed=run_seed, first_member=member,
+                          members=None if draws is None else [draws.scenario(member)])
+        else:
+            for k in range(members if draws is not None and members > 1 else 0):
+                draws.scenario(k)  # every member's draws are valid before anything flies
+            built = build(scenario, path.parent, seed=run_seed)
     except FieldError as err:
         raise locate(path, marks, err) from None
     has = {name for name, present in (
         ("environment", scenario.environment is not None), ("guidance", built.guidance.thrust is not None),
         ("targets", bool(scenario.targets)), ("observations", bool(scenario.observations))) if present}
     preflight.check(selected, preview_signals(built), has, scenario.name)
-    return Plan(path=path, scenario=scenario, selected=selected, built=built)
+    return Plan(path=path, scenario=scenario, selected=selected, built=built, seed=run_seed, members=members,
+                member=member, draws=draws)
 
 
 def _run_dir_names(plans: list[Plan]) -> list[str]:
@@ -94,39 +110,57 @@ def _run_dir_names(plans: list[Plan]) -> list[str]:
     return names
 
 
-def execute(plans: list[Plan], out: Path | None, report: Path | None, log) -> list[dict]:
-    """Fly every scenario, evaluate its requirements on every member, write artefacts; returns the runs."""
+def execute(plans: list[Plan], out: Path | None, report: Path | None, log, engine=None) -> list[dict]:
+    """Fly every scenario (a campaign in chunks, verify.campaign, through ``engine`` when given:
+    verify.distributed), evaluate its requirements on every member, write artefacts; returns the runs."""
     runs = []
     if not kernel_is_cached("simulation._fly_members"):
         log("compiling the simulation kernel for this machine (once, about a minute; cached afterwards) ...")
     for plan, dir_name in zip(plans, _run_dir_names(plans)):
         sim = plan.scenario.simulation
-        n = plan.built.n_members
+        n = plan.members
         log(f"flying {plan.path} ({sim.duration_s:g} s simulated, step {sim.step_s:g} s"
-            + (f", {n} members" if n > 1 else "") + ") ...")
+            + (f", {n} members" if n > 1 else "") + (f", member {plan.member}" if plan.member is not None else "") + ") ...")
         started = time.perf_counter()
-        built, signals = run_scenario(plan.scenario, plan.path, built=plan.built)
+        if n > 1:
+            from verify.campaign_run import fly_campaign
+
+            checkpoint = None if out is None else out / dir_name / "campaign"
+            results, signals, signal_members, values = fly_campaign(plan, log, checkpoint=checkpoint, engine=engine)
+        else:
+            built, signals = run_scenario(plan.scenario, plan.path, built=plan.built)
+            results = [evaluate_batch(sel.requirement, signals) for sel in plan.selected]
+            if plan.member is not None:
+                results = [replace(r, members=[replace(v, member=plan.member) for v in r.members]) for r in results]
+            signal_members = [0 if plan.member is None else plan.member]
+            values = [] if plan.draws is None or plan.member is None else [plan.draws.values(plan.member)]
         log(f"  done in {time.perf_counter() - started:.2f} s wall")
+        built = plan.built
         run = {
             "name": dir_name,
             "scenario": str(plan.path),
             "scenario_sha256": signals.provenance["scenario_sha256"],
-            "seed": signals.provenance["seed"],
+            "seed": plan.seed,
             "spacecraft": plan.scenario.spacecraft.name,
             "description": plan.scenario.description,
             "members": n,
-            "results": [evaluate_batch(sel.requirement, signals) for sel in plan.selected],
+            "member": plan.member,
+            "results": results,
             "selected": plan.selected,
             "findings": findings(signals),
             "controller_design": None if built.design is None else built.design.summary(),
+            "signals_members": signal_members,
+            "member_parameters": [{"member": (plan.member if plan.member is not None else k), "values": v} for k, v in enumerate(values)],
         }
         if out is not None or report is not None:
             # plots cost matplotlib's import (0.3 s) and the drawing: only a run that keeps them pays
-            from verify.report.figures import run_figures
+            from verify.report.figures import campaign_figures, run_figures
             from verify.report.parameters import effective_parameters
 
             run["parameters"] = effective_parameters(plan.scenario, plan.path)
-            run["figures"] = run_figures(run, signals, plan.scenario)
+            run["figures"] = run_figures(run, signals, plan.scenario, members=signal_members)
+            if n > 1:
+                run["figures"] |= campaign_figures(run, plan.scenario)
         runs.append(run)
         if out is not None:
             run_dir = out / dir_name
@@ -134,7 +168,7 @@ def execute(plans: list[Plan], out: Path | None, report: Path | None, log) -> li
             if run["controller_design"] is not None:
                 write_bytes(run_dir / "controller_design.txt", run["controller_design"].encode() + b"\n")
             write_bytes(run_dir / "findings.txt", findings_text(run["findings"]).encode() + b"\n")
-            if built.guidance.firings.times_s.size:
+            if n == 1 and built.guidance.firings.times_s.size:
                 write_bytes(run_dir / "thrust_events.csv", thrust_events_csv(built, signals).encode())
             for name, png in run["figures"].items():
                 write_bytes(run_dir / name, png)
@@ -165,15 +199,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--report", type=Path, metavar="FILE.html", help="write the design-review report (one self-contained HTML file)")
     parser.add_argument("--format", choices=("text", "markdown"), default="text", help="the matrix on stdout: text (default) or markdown")
     parser.add_argument("--seed", type=int, help="override every scenario's seed")
-    parser.add_argument("--members", type=int, default=1, metavar="N",
-                        help="fly N batch members, each with its own noise draws (its seed derived from the run seed and its number)")
+    parser.add_argument("--monte-carlo", "--members", type=int, default=1, metavar="N", dest="members",
+                        help="fly a campaign of N members (0..N-1), each with its own draws of the scenario's dispersions "
+                             "and its own noise, all derived from the run seed and its number; report pass fractions "
+                             "with Clopper-Pearson intervals (--members is the same)")
+    parser.add_argument("--member", type=int, metavar="K", help="fly member K of the campaign alone (reproduces it bit for bit)")
+    parser.add_argument("--workers", type=int, metavar="N", help="fly a campaign's chunks on a local Dask cluster of N worker processes")
+    parser.add_argument("--scheduler", metavar="ADDRESS", help="fly a campaign's chunks on the Dask cluster at ADDRESS (tcp://host:8786)")
     parser.add_argument("--version", action="version", version=f"adcs-verify {adcs.__version__}")
     args = parser.parse_args(argv)  # usage errors exit 2
     log = lambda msg: print(msg, file=sys.stderr, flush=True)
     if args.seed is not None and not 0 <= args.seed <= 2**63 - 1:
         parser.error(f"--seed={args.seed}: expected a whole number from 0 to 2**63 - 1")
     if not 1 <= args.members <= 100_000:
-        parser.error(f"--members={args.members}: expected a whole number from 1 to 100000")
+        parser.error(f"--monte-carlo={args.members}: expected a whole number from 1 to 100000")
+    if args.member is not None and not 0 <= args.member <= 2**31:
+        parser.error(f"--member={args.member}: expected a member number from 0")
+    if args.member is not None and args.members > 1:
+        parser.error("--member K flies one member alone: it does not combine with --monte-carlo")
+    if args.workers is not None and not 1 <= args.workers <= 512:
+        parser.error(f"--workers={args.workers}: expected a whole number from 1 to 512")
+    if args.workers is not None and args.scheduler is not None:
+        parser.error("give --workers (a local cluster) or --scheduler (an existing one), not both")
     try:
         return _verify(args, log)
     except Exception as exc:  # noqa: BLE001 - the contract: exit 3, a message, no bare traceback
@@ -184,7 +231,7 @@ def _verify(args, log) -> int:
     plans, problems = [], []
     for path in args.scenarios:
         try:
-            plans.append(prepare(path, args.seed, args.members))
+            plans.append(prepare(path, args.seed, args.members, args.member))
         except ConfigError as err:
             problems += [problem.one_line() for problem in err.problems]
     if not problems:
@@ -206,7 +253,16 @@ def _verify(args, log) -> int:
                 f"applies to spacecraft {plan.scenario.spacecraft.name!r}): nothing to verify"
             )
 
-    runs = execute(plans, args.out, args.report, log)
+    engine = None
+    if (args.workers is not None or args.scheduler is not None) and any(plan.members > 1 for plan in plans):
+        from verify.distributed import DaskEngine
+
+        engine = DaskEngine(scheduler=args.scheduler, workers=args.workers, log=log)
+    try:
+        runs = execute(plans, args.out, args.report, log, engine)
+    finally:
+        if engine is not None:
+            engine.close()
     print(markdown_matrix(runs) if args.format == "markdown" else matrix_text(runs, colour=_colour(sys.stdout)))
     if args.out is not None or args.report is not None:
         document = results_document(adcs.__version__, runs)

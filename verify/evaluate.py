@@ -23,7 +23,12 @@ from verify.windows import (
 
 def evaluate_batch(req: Requirement, signals: Signals) -> BatchVerdict:
     """Every member's verdict of ``req`` and their aggregate."""
-    return BatchVerdict([evaluate(req, signals, member=b) for b in range(signals.n_members)])
+    return BatchVerdict([evaluate(req, signals, member=b) for b in range(signals.n_members)], criterion_of(req))
+
+
+def criterion_of(req: Requirement) -> tuple[float, float] | None:
+    """(probability, confidence) of a statistical requirement, else None."""
+    return None if req.probability is None else (req.probability, req.confidence)
 
 
 def evaluate(req: Requirement, signals: Signals, *, member: int = 0) -> Verdict:

@@ -196,6 +196,8 @@ class Requirement(Strict):
     comparison: Literal["<=", "<", ">=", ">"] = "<="
     limit: Annotated[Union[Annotated[Quantity, Tag("quantity")], Annotated[Budget, Tag("budget")]],
                      Discriminator(lambda v: "budget" if isinstance(v, Budget) or (isinstance(v, dict) and "from" in v) else "quantity")]
+    probability: float | None = Field(None, gt=0, lt=1, description="judge a campaign: P(a member passes) >= probability ...")
+    confidence: float | None = Field(None, gt=0, lt=1, description="... at this confidence (Clopper-Pearson lower bound)")
 
     @field_validator("metric", mode="before")
     @classmethod
@@ -205,6 +207,9 @@ class Requirement(Strict):
 
     @model_validator(mode="after")
     def _consistent(self):
+        if (self.probability is None) != (self.confidence is None):
+            raise FieldError(("probability" if self.probability is None else "confidence",),
+                             "a statistical criterion needs both probability and confidence (e.g. probability: 0.99, confidence: 0.95)")
         kind = self.metric.type
         if kind in EVENT_METRICS:
             if self.trigger is None:
@@ -266,4 +271,6 @@ def statement(req: Requirement) -> str:
     else:
         limit = f"{req.limit.value:g} {req.limit.unit}"
     sentence = f"{METRICS[req.metric.type].phrase(req.metric)} {signal} {req.comparison} {limit}"
+    if req.probability is not None:
+        parts.insert(0, f"with probability >= {req.probability:g} at {100 * req.confidence:g} % confidence")
     return ", ".join(parts + [sentence]) if parts else sentence

@@ -6,6 +6,12 @@ requirement, docs/requirements-language.md), or None where none could be measure
 A batch's verdict (:class:`BatchVerdict`) passes only if every member passes; otherwise it is
 ``fail`` if any member fails, else ``error`` if any member could not be evaluated, else
 ``untested``. Its value and margin are the worst member's (the smallest margin).
+
+A requirement with a statistical criterion (``probability: p, confidence: c``) is judged on
+the batch instead: ``error`` if any member could not be evaluated or crashed (a campaign with
+missing members is never judged), else ``pass`` when the Clopper-Pearson lower bound of the
+pass probability (verify.statistics) reaches p, ``untested`` when no member saw its window,
+else ``fail``; its value is that lower bound, its limit p.
 """
 
 from __future__ import annotations
@@ -49,6 +55,7 @@ class BatchVerdict:
     """The verdicts of one requirement on every member of a batch."""
 
     members: list[Verdict]
+    criterion: tuple[float, float] | None = None  # (probability, confidence) of a statistical requirement
 
     @property
     def worst(self) -> Verdict:
@@ -63,6 +70,10 @@ class BatchVerdict:
     @property
     def verdict(self) -> str:
         kinds = {v.verdict for v in self.members}
+        if self.criterion is not None:
+            if ERROR in kinds or kinds == {UNTESTED}:
+                return ERROR if ERROR in kinds else UNTESTED
+            return PASS if self.pass_lower_bound >= self.criterion[0] else FAIL
         if kinds == {PASS}:
             return PASS
         return next(k for k in (FAIL, ERROR, UNTESTED) if k in kinds)
@@ -75,13 +86,28 @@ class BatchVerdict:
     def n_passed(self) -> int:
         return sum(v.passed for v in self.members)
 
+    @property
+    def pass_lower_bound(self) -> float:
+        """The criterion's one-sided lower bound of the pass probability (untested members count as not passing)."""
+        from verify.statistics import lower_bound
+
+        return lower_bound(self.n_passed, len(self.members), self.criterion[1])
+
     def aggregate(self) -> Verdict:
         """The worst member's verdict with the batch's verdict (what a one-line summary shows)."""
         w = self.worst
         note = w.note
         if len(self.members) > 1:
             note = f"member {w.member} is the worst of {len(self.members)} ({self.n_passed} pass)" + (f"; {note}" if note else "")
-        return Verdict(**{**{k: getattr(w, k) for k in w.__dataclass_fields__}, "verdict": self.verdict, "note": note})
+        fields = {**{k: getattr(w, k) for k in w.__dataclass_fields__}, "verdict": self.verdict, "note": note}
+        if self.criterion is not None and self.verdict in (PASS, FAIL):
+            p, c = self.criterion
+            lb = self.pass_lower_bound
+            note = (f"P(pass) >= {lb:.4g} at {100 * c:g} % confidence from {self.n_passed}/{len(self.members)} members "
+                    f"(required {p:g}); worst member {w.member}: {_num(w.value)} {w.unit}")
+            fields |= {"value": lb, "limit": p, "unit": "1", "comparison": ">=", "margin": lb - p,
+                       "margin_normalised": (lb - p) / p, "note": note}
+        return Verdict(**fields)
 
     def to_dict(self) -> dict:
         """The aggregate's keys, plus ``batch`` and ``members`` (results.json)."""
@@ -93,6 +119,10 @@ class BatchVerdict:
         d["members"] = [{k: v.to_dict()[k] for k in ("member", "verdict", "value", "margin", "margin_normalised", "note")}
                         for v in self.members]
         return d
+
+
+def _num(x) -> str:
+    return "-" if x is None else f"{x:.4g}"
 
 
 def compare(value: float, comparison: str, limit: float) -> tuple[str, float]:

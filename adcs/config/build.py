@@ -20,7 +20,7 @@ import numpy as np
 
 from adcs.actuators.magnetorquer import magnetorquers_from_config
 from adcs.actuators.reaction_wheel import drive_from_config
-from adcs.batching import batched
+from adcs.batching import batched, per_member_leaves, stack_members, take_members
 from adcs.config.environment_schema import EnvironmentConfig, disturbance_params_from_config
 from adcs.config.loader import FieldError
 from adcs.config.scenario_schema import Scenario
@@ -105,25 +105,45 @@ def _environment(config: EnvironmentConfig, t_s: np.ndarray) -> EnvironmentTimel
         raise FieldError(source, str(exc)) from None
 
 
-def build(
-    scenario: Scenario, scenario_dir: Path, *, batch_size: int = 1, seed: int | None = None, first_member: int = 0
-) -> BuiltScenario:
-    """Turn a validated scenario into kernel inputs for ``batch_size`` members, numbered from
-    ``first_member``: identical parameters, each with its own noise key derived from the run
-    seed (``seed``, else the scenario's) and its member number, so member m draws the same
-    noise in any batch. Monte Carlo callers replace per-member rows (e.g. ``inputs.x0[:, 3:7]``).
-    """
-    seed = scenario.simulation.seed if seed is None else seed
-    craft, fsw, n = scenario.spacecraft, scenario.flight_software, batch_size
-    plant = plant_from_config(craft, n)
-    one = RigidBodyWheels(*(a[0] for a in plant))  # the nominal member, for the designs
+_ENVIRONMENTS: dict = {}  # the last precomputed environment of this process (campaign chunks share it)
+
+
+def _shared_environment(scenario: Scenario, t_s: np.ndarray):
+    """(timeline, arrays, albedo cells) of the scenario's orbit on ``t_s``; computed once per
+    process for the same environment, albedo settings and time grid (the chunks and members of
+    a campaign fly one environment)."""
+    sun = scenario.spacecraft.sensors.sun_sensors
+    key = (None if scenario.environment is None else scenario.environment.model_dump_json(),
+           None if sun is None else sun.albedo.model_dump_json(), t_s.size, float(t_s[-1]))
+    if key not in _ENVIRONMENTS:
+        timeline = None if scenario.environment is None else _environment(scenario.environment, t_s)
+        env = environment_arrays(timeline, t_s.size)
+        albedo = albedo_from_config(sun, env.r_i_m, env.sun_i, env.sun_distance_m)
+        _ENVIRONMENTS.clear()  # one kept: memory stays that of one run's environment
+        _ENVIRONMENTS[key] = (timeline, env, albedo)
+    return _ENVIRONMENTS[key]
+
+
+@dataclass(frozen=True)
+class _Shared:
+    """What every member of a batch shares: the time grid, the environment, the mode schedule,
+    and the nominal spacecraft the flight software is designed on."""
+
+    timing: Timing
+    t_s: np.ndarray
+    one: RigidBodyWheels  # the nominal plant, for the designs
+    bias_momentum_b: np.ndarray
+    timeline: EnvironmentTimeline | None
+    env: object
+    albedo: object
+    disturbances: object
+
+
+def _shared(scenario: Scenario) -> _Shared:
+    craft, fsw = scenario.spacecraft, scenario.flight_software
+    plant = plant_from_config(craft, 1)
+    one = RigidBodyWheels(*(a[0] for a in plant))
     bias_speed = np.array([w.bias_speed_rad_s for w in craft.wheels])
-    bias_momentum_b = (one.rotor_inertia * bias_speed) @ one.wheel_axes_b
-
-    init = scenario.initial
-    speeds = bias_speed if init.wheel_speed_rad_s == "bias" else np.array(init.wheel_speed_rad_s, dtype=float)
-    x0 = np.concatenate([np.array(init.rate_deg_s) * DEG, init.attitude.as_quaternion(), speeds])
-
     period = fsw.control_period_s
     timing = Timing(
         frame_s=float(period),
@@ -131,45 +151,147 @@ def build(
         n_sub=int(round(period / scenario.simulation.step_s)),
     )
     t_s = np.arange(timing.n_frames + 1) * period
-    controller, design = controller_from_config(fsw.controller, one, bias_momentum_b, period, scenario_dir, n,
+    timeline, env, albedo = _shared_environment(scenario, t_s)
+    disturbances = (no_disturbances(one.inertia_b) if scenario.environment is None
+                    else disturbance_params_from_config(scenario.environment.disturbances, one.inertia_b))
+    return _Shared(timing, t_s, one, (one.rotor_inertia * bias_speed) @ one.wheel_axes_b, timeline, env, albedo, disturbances)
+
+
+def _guidance_inputs(scenario: Scenario):
+    return scenario.flight_software.target_law, scenario.targets, scenario.initial.attitude
+
+
+def _member_inputs(scenario: Scenario, ctx: _Shared, scenario_dir: Path, keys: np.ndarray,
+                   guidance: GuidanceBuild | None = None) -> tuple[FlightInputs, GuidanceBuild, ControllerDesign | None]:
+    """The kernel inputs of ``scenario`` for the members with noise ``keys``, on the shared
+    context ``ctx`` (``guidance``: these members' rows of the target law, when already built)."""
+    craft, fsw, n = scenario.spacecraft, scenario.flight_software, keys.size
+    init = scenario.initial
+    bias_speed = np.array([w.bias_speed_rad_s for w in craft.wheels])
+    speeds = bias_speed if init.wheel_speed_rad_s == "bias" else np.array(init.wheel_speed_rad_s, dtype=float)
+    x0 = np.concatenate([np.array(init.rate_deg_s) * DEG, init.attitude.as_quaternion(), speeds])
+    one, env, timing = ctx.one, ctx.env, ctx.timing
+    controller, design = controller_from_config(fsw.controller, one, ctx.bias_momentum_b, timing.frame_s, scenario_dir, n,
                                                 fsw.error_quaternion)
-    if scenario.environment is not None:
-        timeline = _environment(scenario.environment, t_s)
-        disturbances = disturbance_params_from_config(scenario.environment.disturbances, one.inertia_b)
-    else:
-        timeline, disturbances = None, no_disturbances(one.inertia_b)
-    env = environment_arrays(timeline, t_s.size)
     sensors = craft.sensors
-    keys = member_keys(seed, range(first_member, first_member + n))
-    guidance = target_law_from_config(fsw.target_law, scenario.targets, x0[3:7], n, member_keys=keys,
-                                      duration_s=float(t_s[-1]), t_s=t_s, r_i_m=env.r_i_m, v_i_m_s=env.v_i_m_s)
+    if guidance is None:
+        guidance = target_law_from_config(fsw.target_law, scenario.targets, x0[3:7], n, member_keys=keys,
+                                          duration_s=float(ctx.t_s[-1]), t_s=ctx.t_s, r_i_m=env.r_i_m, v_i_m_s=env.v_i_m_s)
     external = external_torque_from_config(scenario.external_torque, n)
     if guidance.firings.times_s.size:  # the thruster firings' jolts join the scheduled torque
         external = ExternalTorque(*add_firings(external.times, external.torque_b, guidance.firings))
-
     inputs = FlightInputs(
         timing=timing,
         member_keys=keys,
         x0=batched(x0, n),
-        plant=plant,
+        plant=plant_from_config(craft, n),
         drive=drive_from_config(craft.wheels, n, timing.frame_s / timing.n_sub),
         estimator=estimator_from_config(fsw, sensors, craft.wheels, one, x0[3:7], n),
         targets=guidance.params,
         controller=controller,
         external=external,
         environment=env,
-        disturbances=disturbances,
+        disturbances=ctx.disturbances,
         gyro=gyro_from_config(sensors.gyro, n),
         magnetometer=magnetometer_from_config(sensors.magnetometer, n),
         star_tracker=star_tracker_from_config(sensors.star_tracker, n),
         sun_sensors=sun_sensors_from_config(sensors.sun_sensors, n),
-        albedo=albedo_from_config(sensors.sun_sensors, env.r_i_m, env.sun_i, env.sun_distance_m),
+        albedo=ctx.albedo,
         magnetorquers=magnetorquers_from_config(craft.magnetorquers, n),
-        momentum_law=momentum_law_from_config(fsw.magnetorquer_law, one, bias_momentum_b, n, fsw.detumble_gain_a_m2_s_per_t),
+        momentum_law=momentum_law_from_config(fsw.magnetorquer_law, one, ctx.bias_momentum_b, n, fsw.detumble_gain_a_m2_s_per_t),
         modes=modes_from_config(fsw.modes),
     )
+    return inputs, guidance, design
+
+
+def build(
+    scenario: Scenario, scenario_dir: Path, *, batch_size: int = 1, seed: int | None = None, first_member: int = 0,
+    members: list[Scenario] | None = None,
+) -> BuiltScenario:
+    """Turn a validated scenario into kernel inputs for ``batch_size`` members, numbered from
+    ``first_member``, each with its own noise key derived from the run seed (``seed``, else the
+    scenario's) and its member number, so member m draws the same noise in any batch.
+
+    ``members``: each member's own (dispersed, adcs.config.dispersions) scenario. ``scenario``
+    is then the nominal one: the batch shares its time grid, environment and mode schedule,
+    and the flight software is designed on its spacecraft (a controller is designed once, on
+    the nominal inertia, and flies every member's); every member's own parameters take its
+    rows. Member m's rows equal its build alone (``members=[its scenario]``, batch of one).
+    """
+    seed = scenario.simulation.seed if seed is None else seed
+    n = batch_size
+    ctx = _shared(scenario)
+    keys = member_keys(seed, range(first_member, first_member + n))
+    if members is not None and len(members) != n:
+        raise ValueError(f"{len(members)} member scenarios for a batch of {n}")
+    if members is not None and n == 1:
+        inputs, guidance, design = _member_inputs(members[0], ctx, scenario_dir, keys)
+    else:
+        inputs, guidance, design = _member_inputs(scenario, ctx, scenario_dir, keys)
+    if members is not None and n > 1:
+        inputs, guidance = _with_member_rows(scenario, members, ctx, scenario_dir, keys, inputs, guidance)
     axes = {name: np.array(a) / np.linalg.norm(a) for name, a in scenario.body_axes.items()}
     return BuiltScenario(
-        inputs=inputs, design=design, body_axes_b=axes, wheel_bias_momentum_b=bias_momentum_b, environment=timeline,
-        seed=seed, guidance=guidance, observations=tuple((o.start_s, o.duration_s) for o in scenario.observations),
+        inputs=inputs, design=design, body_axes_b=axes, wheel_bias_momentum_b=ctx.bias_momentum_b,
+        environment=ctx.timeline, seed=seed, guidance=guidance,
+        observations=tuple((o.start_s, o.duration_s) for o in scenario.observations),
     )
+
+
+def _with_member_rows(nominal, members, ctx, scenario_dir, keys, inputs, guidance):
+    """The nominal batch's inputs with every member's rows from its own scenario
+    (adcs.batching.stack_members); the target law is rebuilt only for members whose target
+    law, targets or initial attitude differ from the nominal."""
+    one_inputs, one_guidance, _ = _member_inputs(nominal, ctx, scenario_dir, keys[:1])
+    mask = per_member_leaves(inputs, one_inputs, keys.size)
+    guidance_mask = per_member_leaves(guidance, one_guidance, keys.size)
+    singles, guidances = [], []
+    for k, member in enumerate(members):
+        own = None if _guidance_inputs(member) != _guidance_inputs(nominal) else take_members(guidance, guidance_mask, k, k + 1)
+        single, single_guidance, _ = _member_inputs(member, ctx, scenario_dir, keys[k:k + 1], own)
+        singles.append(single)
+        guidances.append(single_guidance)
+
+    def shared_changed(k, where):
+        raise FieldError(("dispersions",), f"member {k}'s draws change {where}, which the members of a batch share "
+                                           "(the time grid, the environment, schedules' times): it cannot be dispersed")
+
+    return (stack_members(inputs, singles, mask, shared_changed),
+            stack_members(guidance, guidances, guidance_mask, shared_changed))
+
+
+def dispersion_reach(nominal: Scenario, probe: Scenario, scenario_dir: Path) -> tuple[list[str], list[str]]:
+    """What a dispersed parameter reaches: the (per-member, shared) kernel input fields that
+    differ between a build of ``probe`` (the nominal with that parameter moved) and of the
+    nominal, for one member. Per-member fields are what a dispersion may change; a shared one
+    (the time grid, the environment, schedules' times) cannot vary within a batch; none at all
+    means the simulator never reads the parameter (its model is not fitted or not enabled)."""
+    ctx, ctx_probe = _shared(nominal), _shared(probe)
+    shared = [name for name in ("timing", "t_s", "env", "albedo") if not _same_tree(getattr(ctx, name), getattr(ctx_probe, name))]
+    keys = member_keys(0, [0])
+    one, one_guidance, _ = _member_inputs(nominal, ctx, scenario_dir, keys)
+    moved, moved_guidance, _ = _member_inputs(probe, ctx, scenario_dir, keys)
+    two, two_guidance, _ = _member_inputs(nominal, ctx, scenario_dir, member_keys(0, [0, 1]))
+    per_member = []
+    for a, b, mask, prefix in ((one, moved, per_member_leaves(two, one, 2), ""),
+                               (one_guidance, moved_guidance, per_member_leaves(two_guidance, one_guidance, 2), "guidance.")):
+        for where, flag, x, y in _leaf_pairs(a, b, mask):
+            if not _same_tree(x, y):
+                (per_member if flag else shared).append(prefix + where)
+    return per_member, shared
+
+
+def _leaf_pairs(a, b, mask, where=""):
+    if isinstance(a, tuple) and hasattr(a, "_fields"):
+        for name, x, y, m in zip(a._fields, a, b, mask):
+            yield from _leaf_pairs(x, y, m, f"{where}.{name}" if where else name)
+    else:
+        yield where, mask, a, b
+
+
+def _same_tree(a, b) -> bool:
+    if isinstance(a, tuple):
+        return len(a) == len(b) and all(_same_tree(x, y) for x, y in zip(a, b))
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.shape(a) == np.shape(b) and bool(np.array_equal(a, b, equal_nan=True))
+    return a == b

@@ -17,6 +17,7 @@ from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 
 from adcs.attitude import quat_from_axis_angle
 from adcs.config.budget import MAX_SUBSTEPS_PER_FRAME, estimate_run_bytes, human_bytes, memory_budget_bytes
+from adcs.config.dispersions import DispersionSpec, parameters
 from adcs.config.environment_schema import EnvironmentConfig
 from adcs.config.loader import ConfigModel as Strict, FieldError
 from adcs.config.units import DEG
@@ -398,6 +399,9 @@ class Scenario(Strict):
     )
     simulation: SimulationSpec
     requirements: list[RequirementRef] = Field(default_factory=list)
+    dispersions: list[DispersionSpec] = Field(
+        default_factory=list, description="distributions of parameters for Monte Carlo members (adcs.config.dispersions)"
+    )
 
     @field_validator("body_axes")
     @classmethod
@@ -416,6 +420,12 @@ class Scenario(Strict):
                 raise ValueError(f"observation {i} starts at {rows[i].start_s:g} s, before observation {i - 1} ends "
                                  f"({rows[i - 1].start_s + rows[i - 1].duration_s:g} s): one observation at a time")
         return rows
+
+    @model_validator(mode="after")
+    def _dispersed_parameters_exist(self):
+        if self.dispersions:
+            parameters(self.dispersions, self.model_dump(exclude={"dispersions"}))
+        return self
 
     def optional_stages(self) -> set[str]:
         """The optional stages of the frame loop this scenario has (adcs.simulation.OPTIONAL_STAGES)."""

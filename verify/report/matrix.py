@@ -60,10 +60,36 @@ def matrix_text(runs: list[dict], *, colour: bool = False) -> str:
 
     line = lambda cells: "  ".join(paint(t, v, w) for (t, v), w in zip(cells, widths)).rstrip()  # noqa: E731
     out = [line([(h, None) for h in headers]), line([("-" * w, None) for w in widths])] + [line(r) for r in rows]
+    for run in runs:
+        table = campaign_rows(run)
+        if table:
+            widths = [max(len(r[i]) for r in table) for i in range(len(table[0]))]
+            out += ["", f"campaign {run['name']}: {run['members']} members, seed {run['seed']}"]
+            out += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in table]
     notes = _notes(runs)
     if notes:
         out += ["", "notes:"] + [f"  {n}" for n in notes]
     return "\n".join(out)
+
+
+def campaign_rows(run: dict) -> list[list[str]]:
+    """A campaign's table (header first): per requirement the verdict, passes, the pass fraction
+    with its Clopper-Pearson 95 % interval, the worst member and its margin, and the 5th, 50th
+    and 95th percentiles of the value; [] for a run of one member."""
+    from verify.campaign import monte_carlo_summary
+
+    if run["members"] <= 1:
+        return []
+    rows = [["requirement", "verdict", "passed", "pass fraction [95 % interval]", "worst member (margin)", "p5 / p50 / p95"]]
+    for r in run["results"]:
+        mc = monte_carlo_summary(r)
+        lo, hi = mc["ci95"]
+        pct = mc["percentiles"]
+        spread = "-" if not pct else f"{pct['p5']:.4g} / {pct['p50']:.4g} / {pct['p95']:.4g} {mc['unit']}"
+        rows.append([r.members[0].id, r.verdict.upper(), f"{mc['passed']}/{mc['members']}",
+                     f"{100 * mc['pass_fraction']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]",
+                     f"{mc['worst_member']} ({_num(mc['worst_margin'])} {mc['unit']})", spread])
+    return rows
 
 
 def markdown_matrix(runs: list[dict]) -> str:
@@ -80,6 +106,12 @@ def markdown_matrix(runs: list[dict]) -> str:
         for r in run["results"]:
             statements.setdefault(r.members[0].id, (r.members[0].text, r.members[0].statement))
     out += ["", "Requirements:", ""] + [f"- **{rid}**: {esc(text.strip())} Checked as: `{st}`." for rid, (text, st) in statements.items()]
+    for run in runs:
+        table = campaign_rows(run)
+        if table:
+            out += ["", f"Campaign {esc(run['name'])}: {run['members']} members, seed {run['seed']}:", "",
+                    "| " + " | ".join(table[0]) + " |", "|" + "---|" * len(table[0])]
+            out += ["| " + " | ".join(esc(c) for c in r) + " |" for r in table[1:]]
     notes = _notes(runs)
     if notes:
         out += ["", "Notes:", ""] + [f"- {esc(n)}" for n in notes]

@@ -36,7 +36,7 @@ def plot_requirement(v: Verdict, signals: Signals, path, *, scenario_name: str) 
     title = f"{scenario_name} - {v.id}: {v.verdict.upper()}"
     if v.value is not None:
         title += f"  (value {v.value:.4g} {v.unit}, limit {v.comparison} {v.limit:.4g} {v.unit}, margin {v.margin:+.3g} {v.unit})"
-    if signals.n_members > 1:
+    if signals.n_members > 1 or v.member:
         title += f"  member {v.member}"
     ax.set_title(title, fontsize=9.5, color=COLOURS[v.verdict])
     fig.suptitle(f"{v.text}\n{v.statement}", fontsize=8.5, style="italic")
@@ -164,6 +164,37 @@ def _shade_eclipses(ax, t_s, sunlit, *, label=True):
         for i, (a, b) in enumerate(intervals(t_s, mask)):  # each span to the next sample: no gaps between spans
             ax.axvspan(a, min(b + dt, float(t_s[-1])), color=colour, alpha=0.5, lw=0, zorder=0,
                        label=name if (label and i == 0) else None)
+
+
+def plot_campaign(batch, path, *, scenario_name: str) -> None:
+    """A campaign's requirement: the histogram of the members' values, the limit, the worst
+    member; the pass fraction with its Clopper-Pearson 95 % interval in the title
+    (verify.statistics)."""
+    from verify.statistics import clopper_pearson
+
+    members = batch.members
+    values = np.array([v.value for v in members if v.value is not None], dtype=float)
+    w, first = batch.worst, members[0]
+    n, k = len(members), batch.n_passed
+    lo, hi = clopper_pearson(k, n)
+    fig, ax = plt.subplots(figsize=(8.5, 4.6), layout="constrained")
+    if values.size:
+        ax.hist(values, bins=min(50, max(10, int(np.sqrt(values.size)) * 2)), color="tab:blue", alpha=0.75,
+                label=f"{values.size} members with a value")
+    ax.axvline(first.limit, color="k", ls="--", lw=1.2, label=f"limit {first.comparison} {first.limit:.4g} {first.unit}")
+    if w.value is not None:
+        ax.axvline(w.value, color=COLOURS[w.verdict], lw=1.2, label=f"worst: member {w.member}, {w.value:.4g} {w.unit}")
+    lost = n - values.size
+    ax.set_xlabel(f"{first.metric} of {first.signal} [{first.unit}]")
+    ax.set_ylabel("members")
+    ax.set_title(f"{scenario_name} - {first.id}: {batch.verdict.upper()}  {k}/{n} pass "
+                 f"({100 * k / n:.1f} %, 95 % interval {100 * lo:.1f}-{100 * hi:.1f} %)"
+                 + (f"; {lost} without a value" if lost else ""), fontsize=9.5, color=COLOURS[batch.verdict])
+    fig.suptitle(f"{first.text}\n{first.statement}", fontsize=8.5, style="italic")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)
 
 
 def plot_environment(signals: Signals, path: Path, *, scenario_name: str, member: int = 0) -> Path:

@@ -10,7 +10,12 @@ are added, never renamed).
                              "members": [{"member", "verdict", "value", "margin", "margin_normalised", "note"}]}],
            "findings": {...} (verify.report.findings),
            "controller_design": text or null,
-           "parameters": [{"path", "value", "assumption", "comment", "line"}] (with --out or --report)}]}
+           "parameters": [{"path", "value", "assumption", "comment", "line"}] (with --out or --report),
+           "member": K or null (--member K), "signals_members": [member numbers signals.npz holds],
+           "member_parameters": [{"member", "values": {dispersed parameter path: value}}]}]}
+A campaign's requirement (members > 1) adds "monte_carlo": {"members", "passed", "pass_fraction",
+"ci95": [lo, hi], "worst_member", "worst_margin", "percentiles", "unit", "errors", "untested"
+[, "criterion"]} (verify.campaign.monte_carlo_summary).
 The top-level fields of a requirement are the batch's: its verdict, and the worst member's
 value and margin (verify.verdicts.BatchVerdict).
 """
@@ -36,8 +41,13 @@ def _finite_tree(x):
 
 
 def _requirement(result, selected) -> dict:
+    from verify.campaign import monte_carlo_summary
+
     req = selected.requirement
-    return result.to_dict() | {"rationale": req.rationale.strip(), "source": req.source, "requirement_file": str(selected.file)}
+    d = result.to_dict() | {"rationale": req.rationale.strip(), "source": req.source, "requirement_file": str(selected.file)}
+    if len(result.members) > 1:
+        d["monte_carlo"] = monte_carlo_summary(result)
+    return d
 
 
 def results_document(version: str, runs: list[dict]) -> dict:
@@ -58,6 +68,9 @@ def results_document(version: str, runs: list[dict]) -> dict:
                 "findings": r.get("findings", {}),
                 "controller_design": r.get("controller_design"),
                 "parameters": r.get("parameters", []),
+                "member": r.get("member"),
+                "signals_members": r.get("signals_members", [0]),
+                "member_parameters": r.get("member_parameters", []),
             }
             for r in runs
         ],

@@ -1,0 +1,162 @@
+# Monte Carlo campaign of the ATO scenario (canx45_ato.yaml, of which this is a copy cut to one
+# orbit, with the dispersions at the end): `adcs-verify scenarios/canx45_ato_monte_carlo.yaml
+# --monte-carlo 1000` flies 1,000 members, each with its own draws and noise; `--member K`
+# flies member K alone. Every width below is an ASSUMPTION (the source gives tolerances for
+# none of them); each says what it stands for.
+#
+# CanX-4&5 in the along-track orbit (ATO) formation: two orbits of the formation-flying
+# guidance's 65 s thrust cycles in CanX-4's own orbit with every model on (GNB EKF on gyros, magnetometer and sun sensors; the
+# modified thrust-vector control law; Sinclair wheels biased at 25 rad/s; thruster misalignment
+# jolts; all four disturbance torques; magnetorquer dumping). Requirements AC.07, AC.16, AC.17.
+# Sources: GNB ADCS reference sections 1, 4-10.
+# Every figure the source does not give is marked ASSUMPTION with its reason (here or in the module
+# that defines its default).
+name: canx45_ato_monte_carlo
+description: >
+  One orbit (5,850 s) of the ATO phase's thrust cycles in CanX-4's orbit, every model on, with
+  the inertia, wheels, sensors, thruster jolts and initial state dispersed.
+spacecraft:
+  name: CanX-4&5
+  mass_kg: 6.5          # ASSUMPTION: the source says "under 7 kg" for the GNB bus
+  # ASSUMPTION: the source gives no inertia. A 7 kg, 20 cm uniform cube has ~0.047 kg m^2 per
+  # axis (reference section 1); the diagonal is spread +-10 % and products of inertia of
+  # 1-3 % added for a non-uniform bus, so that no body axis is principal. Rotors included.
+  inertia_kg_m2:
+    - [0.0470, 0.0012, -0.0008]
+    - [0.0012, 0.0520, 0.0015]
+    - [-0.0008, 0.0015, 0.0430]
+  wheels:               # three orthogonal wheels (reference section 5)
+    - &wheel
+      axis_b: [1, 0, 0]
+      rotor_inertia_kg_m2: 5.16e-5      # reference section 5
+      # ASSUMPTION: the source gives no maximum torque or speed. 2 mN m and 6000 rpm
+      # (5.16e-5 kg m^2 x 628 rad/s = 32 mN m s) are typical of a 30 mN m s nanosatellite wheel.
+      max_torque_mn_m: 2.0
+      max_speed_rpm: 6000               # ASSUMPTION (above)
+      bias_speed_rad_s: 25.0            # CanX-4&5 bias (reference sections 1 and 7)
+      # ASSUMPTION: the source gives the coast-down method, not B; 1e-7 N m s/rad gives a
+      # coast-down time constant J/B of 516 s.
+      viscous_damping_n_m_s: 1.0e-7
+    - {<<: *wheel, axis_b: [0, 1, 0]}
+    - {<<: *wheel, axis_b: [0, 0, 1]}
+  # Sensors of the GNB bus at their reference defaults (reference section 4; each figure the
+  # reference does not give is an ASSUMPTION stated in adcs/sensors/*.py). CanX-4&5 carries
+  # gyros, no star tracker. The EKF below reads them; the dumping law reads the magnetometer
+  # and the wheel tachometers.
+  sensors:
+    gyro: {}
+    magnetometer: {}
+    sun_sensors: {}
+  # ASSUMPTION: 0.2 A m^2 per axis, typical of nanosatellite torque rods and coils; the
+  # reference says only that three orthogonal magnetorquers dump momentum.
+  magnetorquers: {max_dipole_a_m2: 0.2}
+
+body_axes:
+  thruster: [1, 0, 0]     # +X face carries the thrusters (reference section 1)
+  gps_antenna: [0, 1, 0]  # +Y face carries the GPS antenna
+
+initial:
+  attitude: {quaternion: [0, 0, 0, 1]}
+  rate_deg_s: [0, 0, 0]
+  wheel_speed_rad_s: bias
+
+flight_software:
+  control_period_s: 1.0   # the GNB flight software runs at 1 Hz (reference section 2)
+  # The GNB EKF (reference section 8) on the gyros, magnetometer and sun sensors, cascaded in
+  # the reference's measurement order [b; s; w], with gyro-bias states; its noise figures are
+  # the defaults of adcs/fsw/estimator.py (each an ASSUMPTION stated there). In eclipse the sun
+  # sensors drop out and the filter leans on the magnetometer and the gyros.
+  estimator:
+    type: ekf
+    update: cascaded
+    # The gyros' on-off bias is redrawn at every power cycle (the gyro model's on_off_hold_s,
+    # 3000 s: once per orbit, reference section 4). The flight software commands the cycles, so
+    # the filter is told and resets its bias covariance (measured in canx45_disturbed_orbit.yaml:
+    # untold, a redraw in eclipse is observable only across the field and the orbit's
+    # determination RMS grew to 4.3 deg; told, 0.20 deg).
+    gyro_power_cycle_s: 3000
+  # The error quaternion with eta >= 0 (the shortest rotation; the source's eq. 3.9 without
+  # that choice is studied in scenarios/studies/singularity_*.yaml).
+  error_quaternion: shortest
+  target_law:
+    type: thrust_vector
+    heuristic: modified
+    # The formation-flying target generator of reference section 10: a new thrust vector every
+    # 65 s (ATO phase: ~8 deg shifts along track), three adjustments after 55 s, a firing with a
+    # misalignment jolt; every figure beyond the reference's is an ASSUMPTION stated in
+    # adcs/fsw/thrust_guidance.py.
+    generator: {phase: ato}
+  # ASSUMPTION: gain 0.002 1/s (the momentum error perpendicular to the field decays in about
+  # 8 min); the reference gives the dumping duty, not a gain. Holds the wheels near 25 rad/s:
+  # without it the 90 deg slew leaves the x wheel near 0 rad/s, in its drop-out band.
+  magnetorquer_law: {type: dumping, gain_per_s: 0.002}
+  controller:
+    type: pd              # CanX-4&5 uses PD (reference section 7)
+    # DESIGN CHOICE: the specification is 2 % settling <= 50 s with 5 % overshoot. With ideal
+    # wheels a 40 s design settled the 90 deg slew in 42 s (the rule Ts = 4/(zeta wn) is 3.4 %
+    # optimistic at zeta = 0.69 and the 25 rad/s bias slows the slowest closed-loop mode).
+    # With the Sinclair wheel model at its reference defaults (7 s torque loop, drop-outs below
+    # 10 rad/s: after this slew the x wheel holds the bias momentum near 0 rad/s) the 40 s
+    # design settles in 56 s and fails; a 30 s design settles in 31 s. The design spec
+    # therefore carries margin against the requirement.
+    settling_time_s: 30.0
+    overshoot_pct: 5.0
+    axis_spread: 0.05     # axes designed for Ts, 0.95 Ts, 0.90 Ts to avoid repeated poles
+
+
+environment:
+  orbit:
+    # CanX-4's own orbit (NORAD 40055, 2025-10-26 epoch, 624 km, 98.3 deg, 97.3 min). At the
+    # epoch the sun is 45 deg out of the orbit plane (beta = -45.4 deg): one 29.4 min eclipse
+    # per orbit (the first at t = 1581 s).
+    tle_name: CANX-4
+  shadow: {model: conical}
+  disturbances:
+    # Defaults sized for the GNB bus (adcs/config/environment_schema.py states each):
+    # a 0.20 m cube, geometric centre [5, 3, 2] mm from the centre of mass, Cd 2.2,
+    # reflectivities 0.1 specular / 0.1 diffuse, residual dipole 1e-3 A m^2 per axis.
+    gravity_gradient: {enabled: true}
+    aero: {enabled: true}
+    srp: {enabled: true}
+    magnetic: {enabled: true}
+
+simulation:
+  duration_s: 5850      # one orbit (97.3 min)
+  step_s: 0.1
+  seed: 1
+
+requirements:
+  - file: ../requirements/canx45.yaml
+    ids: [AC.07, AC.16, AC.17]
+
+# Dispersions (adcs.config.dispersions): each member draws its own deviations from the nominal
+# values above; the flight software keeps its nominal design (the controller and the EKF are
+# designed on the nominal inertia). ASSUMPTIONS, all of them: the source states no tolerance.
+dispersions:
+  # the inertia estimate of a 7 kg bus from CAD: +-10 % (3 sigma) per principal moment, and
+  # product-of-inertia offsets of 0.5 mkg m^2 (1 sigma, truncated at 3 sigma), I_ij = I_ji
+  - {parameter: "spacecraft.inertia_kg_m2[0][0]", distribution: normal, sigma: 3.33, unit: "%"}
+  - {parameter: "spacecraft.inertia_kg_m2[1][1]", distribution: normal, sigma: 3.33, unit: "%"}
+  - {parameter: "spacecraft.inertia_kg_m2[2][2]", distribution: normal, sigma: 3.33, unit: "%"}
+  - parameter: ["spacecraft.inertia_kg_m2[0][1]", "spacecraft.inertia_kg_m2[1][0]"]
+    distribution: truncated_normal
+    sigma: 0.0005
+    low: -0.0015
+    high: 0.0015
+  - parameter: ["spacecraft.inertia_kg_m2[1][2]", "spacecraft.inertia_kg_m2[2][1]"]
+    distribution: truncated_normal
+    sigma: 0.0005
+    low: -0.0015
+    high: 0.0015
+  # wheel bearings: viscous friction +-50 % (uniform), the torque loop's settling time +-20 %
+  - {parameter: "spacecraft.wheels[*].viscous_damping_n_m_s", distribution: uniform, low: -50, high: 50, unit: "%"}
+  - {parameter: "spacecraft.wheels[*].torque_loop_settling_s", distribution: uniform, low: -20, high: 20, unit: "%"}
+  # sensor mounting and calibration: magnetometer misalignment 0.5 deg and bias 0.2 uT per axis
+  # (1 sigma), gyro scale factor error 0.2 % per axis (1 sigma, added to the nominal)
+  - {parameter: "spacecraft.sensors.magnetometer.misalignment_deg", distribution: normal, sigma: 0.5}
+  - {parameter: "spacecraft.sensors.magnetometer.bias_ut", distribution: normal, sigma: 0.2}
+  - {parameter: "spacecraft.sensors.gyro.scale_factor_error", distribution: normal, sigma: 0.002}
+  # the thrusters' misalignment jolt: +-30 % (uniform) about its nominal magnitude
+  - {parameter: "flight_software.target_law.generator.firing_torque_mn_m", distribution: uniform, low: -30, high: 30, unit: "%"}
+  # the initial rate after the previous phase: 0.05 deg/s per axis (1 sigma)
+  - {parameter: "initial.rate_deg_s", distribution: normal, sigma: 0.05}

@@ -1,0 +1,197 @@
+"""Monte Carlo campaigns: members drawn from a scenario's dispersions, flown in batches through
+the one vectorised simulator, each member's verdicts kept, the batch's statistics reported.
+
+Member m of a campaign is fully determined by (scenario, run seed, m): its dispersed
+parameters (adcs.config.dispersions) and its noise key (adcs.noise) derive from them, so it
+flies the same in a batch of any size, in any chunk, on any worker, and alone
+(``--member m``). A campaign is flown in chunks of members sized to the memory budget
+(:func:`chunk_size`); only each member's verdicts (without their evidence) outlive a chunk.
+A chunk whose flight raises is flown again member by member, so a crashing member is
+reported as ``error`` with its seed and the others keep their verdicts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from adcs.config.budget import estimate_run_bytes
+from adcs.config.build import build, dispersion_reach
+from adcs.config.dispersions import Parameter, member_values, parameters, with_values
+from adcs.config.loader import ConfigError, FieldError, Marks, locate, validate
+from adcs.config.scenario_schema import Scenario
+from adcs.run import run_scenario
+from verify.evaluate import criterion_of, evaluate
+from verify.statistics import clopper_pearson
+from verify.verdicts import ERROR, BatchVerdict, Verdict
+
+#: memory one chunk's recording may take (the record and the derived signals)
+CHUNK_BYTES = 1 << 30
+#: most members per chunk (progress granularity; the threads are kept busy well below it)
+MAX_CHUNK = 100
+
+
+@dataclass(frozen=True)
+class Draws:
+    """A scenario's dispersions, ready to give any member's parameters and scenario."""
+
+    path: Path
+    raw: dict  # the scenario file's data
+    marks: Marks
+    params: list[Parameter]
+    seed: int
+
+    def values(self, member: int) -> dict:
+        """{parameter path: value} of ``member`` (in the units of the scenario file)."""
+        return member_values(self.params, self.seed, member)
+
+    def scenario(self, member: int) -> Scenario:
+        """Member ``member``'s scenario (validated once per process: a campaign's preflight
+        validates every member, its chunks reuse them)."""
+        cache = self.__dict__.setdefault("_scenarios", {})
+        if member not in cache:
+            cache[member] = self.with_values(self.values(member), f"member {member}'s draws (seed {self.seed})")
+        return cache[member]
+
+    def with_values(self, values: dict, what: str = "the values") -> Scenario:
+        """The scenario file with ``values`` ({parameter path: value}) written in, without its
+        dispersions (ConfigError at the field's line for a value the schema refuses)."""
+        data = with_values(self.raw, values)
+        data.pop("dispersions", None)
+        try:
+            return validate(Scenario, data, self.marks, self.path)
+        except ConfigError as err:
+            first = err.problems[0]
+            raise ConfigError(self.path, f"{what} give an invalid scenario: {first.message}",
+                              line=first.line, column=first.column, field=first.field) from None
+
+
+def draws_of(path: Path, raw: dict, marks: Marks, scenario: Scenario, seed: int) -> Draws | None:
+    """The scenario's dispersions (None without any), each checked against what the simulator
+    flies: moving a parameter by one scale of its distribution must change some member's
+    kernel input, and nothing the members of a batch share (adcs.config.build.dispersion_reach)."""
+    if not scenario.dispersions:
+        return None
+    params = parameters(scenario.dispersions, scenario.model_dump(exclude={"dispersions"}))
+    draws = Draws(path, raw, marks, params, seed)
+    for p in params:
+        if p.spec.scale() == 0.0:
+            continue  # a zero-width dispersion moves nothing by design
+        where = ("dispersions", p.index, "parameter")
+        data = with_values(raw, {text: p.probe() for text in map(_text, p.paths)})
+        data.pop("dispersions", None)
+        try:
+            probe = validate(Scenario, data, marks, path)
+        except ConfigError as err:
+            raise locate(path, marks, FieldError(where, f"{p.name} moved by one scale of its distribution gives an invalid scenario: "
+                                                        f"{err.problems[0].message}")) from None
+        per_member, shared = dispersion_reach(scenario, probe, path.parent)
+        if shared:
+            raise locate(path, marks, FieldError(where, f"{p.name} changes {', '.join(shared)}, which the members of a batch share "
+                                                        "(time grid, environment, schedules' times): it cannot be dispersed"))
+        if not per_member:
+            raise locate(path, marks, FieldError(where, f"dispersing {p.name} changes nothing the simulator flies "
+                                                        "(is its model fitted and enabled?)"))
+    return draws
+
+
+def _text(path: tuple) -> str:
+    from adcs.config.dispersions import path_text
+
+    return path_text(path)
+
+
+def chunk_size(scenario: Scenario, n_members: int) -> int:
+    """Members per chunk: as many as CHUNK_BYTES of recording allows, at most MAX_CHUNK."""
+    n_samples = scenario.simulation.duration_s / scenario.flight_software.control_period_s + 1.0
+    per_member = 1.5 * estimate_run_bytes(1, n_samples, len(scenario.spacecraft.wheels), scenario.optional_stages(), 0.0)
+    return max(1, min(n_members, MAX_CHUNK, int(CHUNK_BYTES // per_member)))
+
+
+@dataclass(frozen=True)
+class ChunkResult:
+    """Members lo..hi-1: per requirement, each member's verdict (no evidence); each member's
+    dispersed values; the signals when asked for."""
+
+    lo: int
+    hi: int
+    verdicts: list[list[Verdict]]
+    values: list[dict]
+    signals: object = None
+
+
+def fly_members(plan, draws: Draws | None, lo: int, hi: int, seed: int, *, keep_signals: bool = False) -> ChunkResult:
+    """Fly members lo..hi-1 of ``plan``'s campaign as one batch and evaluate every requirement
+    on each; a flight that raises is flown member by member (one batch of one per member)."""
+    return fly_scenarios(plan, None if draws is None else [draws.scenario(k) for k in range(lo, hi)], lo, hi, seed,
+                         keep_signals=keep_signals, draws=draws)
+
+
+def fly_scenarios(plan, members: list[Scenario] | None, lo: int, hi: int, seed: int, *, keep_signals: bool = False,
+                  draws: Draws | None = None) -> ChunkResult:
+    """Fly the given member scenarios (None: the nominal) as members lo..hi-1 (their noise
+    keys) of one batch and evaluate every requirement on each (falsification flies its own
+    parameter values this way: ``Draws.with_values``)."""
+    try:
+        built = build(plan.scenario, plan.path.parent, batch_size=hi - lo, seed=seed, first_member=lo, members=members)
+        _, signals = run_scenario(plan.scenario, plan.path, built=built)
+    except Exception as exc:  # noqa: BLE001 - a crashing member must not take the campaign down
+        if hi - lo > 1:
+            return merge([fly_scenarios(plan, None if members is None else members[k - lo:k - lo + 1], k, k + 1, seed, draws=draws)
+                          for k in range(lo, hi)])
+        return crashed(plan, draws, lo, seed, exc)
+    verdicts = [[replace(evaluate(sel.requirement, signals, member=b), member=lo + b, evidence={}) for b in range(hi - lo)]
+                for sel in plan.selected]
+    values = [{} if draws is None else draws.values(k) for k in range(lo, hi)]
+    return ChunkResult(lo, hi, verdicts, values, signals if keep_signals else None)
+
+
+def crashed(plan, draws, member: int, seed: int, exc: Exception) -> ChunkResult:
+    from adcs.noise import member_keys
+
+    note = (f"the flight of member {member} raised {type(exc).__name__}: {exc} (run seed {seed}, "
+            f"noise key {int(member_keys(seed, [member])[0]):#018x}; rerun it alone with --member {member})")
+    verdicts = [[Verdict(id=sel.requirement.id, text=sel.requirement.text, verdict=ERROR, value=None,
+                         limit=getattr(sel.requirement.limit, "value", math.nan), unit=sel.requirement.limit.unit, margin=None,
+                         comparison=sel.requirement.comparison, signal=sel.requirement.signal, note=note, member=member,
+                         metric=sel.requirement.metric.type)] for sel in plan.selected]
+    try:
+        values = [{} if draws is None else draws.values(member)]
+    except Exception:  # noqa: BLE001
+        values = [{}]
+    return ChunkResult(member, member + 1, verdicts, values)
+
+
+def merge(parts: list[ChunkResult]) -> ChunkResult:
+    """Chunks of consecutive members as one."""
+    parts = sorted(parts, key=lambda p: p.lo)
+    n_req = len(parts[0].verdicts)
+    return ChunkResult(parts[0].lo, parts[-1].hi, [[v for p in parts for v in p.verdicts[i]] for i in range(n_req)],
+                       [v for p in parts for v in p.values])
+
+
+def batch_verdicts(plan, result: ChunkResult) -> list[BatchVerdict]:
+    return [BatchVerdict(members, criterion_of(sel.requirement)) for members, sel in zip(result.verdicts, plan.selected)]
+
+
+def monte_carlo_summary(batch: BatchVerdict) -> dict:
+    """results.json's ``monte_carlo`` block of one requirement (verify.statistics)."""
+    n, k = len(batch.members), batch.n_passed
+    lo, hi = clopper_pearson(k, n)
+    worst = batch.worst
+    values = np.array([v.value for v in batch.members if v.value is not None], dtype=float)
+    percentiles = {f"p{q:g}": float(np.percentile(values, q)) for q in (1, 5, 50, 95, 99)} if values.size else {}
+    summary = {
+        "members": n, "passed": k, "pass_fraction": k / n, "ci95": [lo, hi],
+        "worst_member": worst.member, "worst_margin": worst.margin,
+        "percentiles": percentiles, "unit": worst.unit,
+        "errors": [{"member": v.member, "note": v.note} for v in batch.members if v.verdict == ERROR],
+        "untested": sum(v.verdict == "untested" for v in batch.members),
+    }
+    if batch.criterion is not None:
+        summary["criterion"] = {"probability": batch.criterion[0], "confidence": batch.criterion[1],
+                                "lower_bound": batch.pass_lower_bound}
+    return summary

@@ -1,0 +1,61 @@
+"""Campaign chunks on Dask's ``distributed`` scheduler: a LocalCluster of worker processes
+(``--workers N``), or an existing cluster (``--scheduler ADDRESS``).
+
+Each chunk is one task (verify.campaign.fly_members on members lo..hi-1), so a worker flies a
+whole batch through the vectorised simulator and returns only its members' verdicts. The
+plan (validated scenario, selected requirements, dispersions) is sent once to every worker;
+the files a scenario names (requirement files, CSVs, TLEs) must be readable at the same paths
+on the workers (a shared file system on a real cluster). A member's results do not depend on
+where it flies (verify.campaign), so the campaign equals its in-process run.
+
+Fail closed: the scheduler reruns the task of a worker that dies (up to
+``distributed.scheduler.allowed-failures`` times); a chunk that still fails comes back as
+``error`` verdicts for its members, with their seeds, and the campaign goes on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from verify.campaign import crashed, fly_members, merge
+
+
+def _fly_chunk(plan, lo: int, hi: int):
+    return fly_members(plan, plan.draws, lo, hi, plan.seed)
+
+
+class DaskEngine:
+    def __init__(self, *, scheduler: str | None = None, workers: int | None = None, log=print):
+        from distributed import Client, LocalCluster
+
+        self.cluster = None
+        if scheduler is None:
+            # one thread per worker process: the flight's numba threads do the work inside it
+            self.cluster = LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True,
+                                        dashboard_address=None, silence_logs=40)
+        self.client = Client(scheduler or self.cluster)
+        n = len(self.client.scheduler_info()["workers"])
+        log(f"  Dask: {n} worker(s) at {self.client.scheduler.address}" + ("" if scheduler else " (local cluster)"))
+
+    def map(self, plan, chunks):
+        """ChunkResults of ``chunks`` [(lo, hi)], in the order they finish."""
+        from distributed import as_completed
+
+        light = self.client.scatter(replace(plan, built=None), broadcast=True)
+        futures = {self.client.submit(_fly_chunk, light, lo, hi, pure=False): (lo, hi) for lo, hi in chunks}
+        for future in as_completed(futures):
+            lo, hi = futures[future]
+            try:
+                yield future.result()
+            except Exception as exc:  # noqa: BLE001 - the task failed for good (workers kept dying): its members are errors
+                yield merge([crashed(plan, plan.draws, k, plan.seed, exc) for k in range(lo, hi)])
+
+    def worker_pids(self) -> dict[str, int]:
+        import os
+
+        return self.client.run(os.getpid)
+
+    def close(self) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
