@@ -11,10 +11,16 @@ of an entry is a hash of ``kind``, the inputs written out exactly (floats by eve
 numpy, scipy and adcs source versions, and the entry repeats that text, so a loaded value is
 the one ``compute`` returned for exactly these inputs, bit for bit. A missing, truncated or
 unreadable entry, or an unwritable cache, only costs the computation.
+
+Bounded: within :func:`lookup_only` (a Monte Carlo member's own set-up, adcs.config.build)
+entries are read but never written, so a campaign of dispersed members adds nothing to the
+store; only nominal set-ups, a handful per scenario, are kept.
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import hashlib
 import os
 import pickle
@@ -25,6 +31,18 @@ from typing import Callable, TypeVar
 import numpy as np
 
 T = TypeVar("T")
+
+_STORE = contextvars.ContextVar("adcs_derived_cache_store", default=True)
+
+
+@contextlib.contextmanager
+def lookup_only():
+    """Within it, :func:`cached` reads stored entries but stores none (module docstring)."""
+    token = _STORE.set(False)
+    try:
+        yield
+    finally:
+        _STORE.reset(token)
 
 
 def key_text(value) -> str:
@@ -80,7 +98,8 @@ def cached(kind: str, inputs, compute: Callable[[], T]) -> T:
     except Exception:  # noqa: BLE001 - missing, truncated, unreadable or from another version: compute
         pass
     value = compute()
-    _store(path, {"key": text, "value": value})
+    if _STORE.get():
+        _store(path, {"key": text, "value": value})
     return value
 
 

@@ -57,8 +57,16 @@ class Signals:
         return max(c.values.shape[0] for c in self.channels.values())
 
     def events_for(self, member: int) -> list[Event]:
-        """The events of batch member ``member``: its own and those every member shares."""
-        return [e for e in self.events if e.member is None or e.member == member]
+        """The events of batch member ``member``: its own and those every member shares (in
+        time order; indexed once per list of events, as a batch's members ask for theirs)."""
+        index = self.__dict__.get("_by_member")
+        if index is None or index[0] is not self.events or index[1] != len(self.events):
+            by_member: dict = {}
+            for i, e in enumerate(self.events):
+                by_member.setdefault(e.member, []).append((i, e))
+            index = self.__dict__["_by_member"] = (self.events, len(self.events), by_member)
+        own, shared = index[2].get(member, []), index[2].get(None, [])
+        return [e for _, e in (sorted(shared + own, key=lambda p: p[0]) if own and shared else own or shared)]
 
     def events_of(self, kind: str, member: int = 0) -> list[Event]:
         return [e for e in self.events_for(member) if e.kind == kind]
@@ -98,19 +106,22 @@ def target_change_events(t_s, target_times, target_q_ti, q_initial, body_axes_b,
     the run; its steps are the commanded change of attitude_error and of each pointing error.
     ``kinds`` (one per row) names each row's event; default "target_change" for every row.
     ``member``: the batch member the targets are (None: every member's)."""
-    events = []
-    previous = np.asarray(q_initial)
     kinds = ["target_change"] * len(target_times) if kinds is None else kinds
-    for time_s, q_ti, kind in zip(target_times, target_q_ti, kinds):
-        if not (0.0 <= time_s <= t_s[-1]):
-            continue
-        slew = float(attitude_angle_between(q_ti, previous))
-        if slew > 1e-9:
-            steps = {"attitude_error": slew}
-            c_old, c_new = quat_to_matrix(previous), quat_to_matrix(q_ti)
-            for name, axis in body_axes_b.items():
-                # the axis' inertial target direction before and after: C_ti^T a
-                steps[f"pointing_error_{name}"] = float(axis_angle_between(c_old.T @ axis, c_new.T @ axis))
-            events.append(Event(kind, float(time_s), steps, member))
-        previous = q_ti
+    times = np.asarray(target_times, dtype=float)
+    inside = np.flatnonzero((times >= 0.0) & (times <= t_s[-1]))
+    if inside.size == 0:
+        return []
+    # every row inside the run against the one before it (the initial attitude before the first), at once
+    q_new = np.asarray(target_q_ti, dtype=float)[inside]
+    q_old = np.concatenate([np.asarray(q_initial, dtype=float)[None], q_new[:-1]])
+    slews = attitude_angle_between(q_new, q_old)
+    c_old, c_new = quat_to_matrix(q_old), quat_to_matrix(q_new)
+    pointing = {  # each axis' inertial target direction before and after: C_ti^T a
+        name: axis_angle_between(np.einsum("kji,j->ki", c_old, axis), np.einsum("kji,j->ki", c_new, axis))
+        for name, axis in body_axes_b.items()
+    }
+    events = []
+    for j in np.flatnonzero(slews > 1e-9):
+        steps = {"attitude_error": float(slews[j])} | {f"pointing_error_{name}": float(a[j]) for name, a in pointing.items()}
+        events.append(Event(kinds[inside[j]], float(times[inside[j]]), steps, member))
     return events

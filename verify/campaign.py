@@ -107,7 +107,8 @@ def _text(path: tuple) -> str:
 def chunk_size(scenario: Scenario, n_members: int) -> int:
     """Members per chunk: as many as CHUNK_BYTES of recording allows, at most MAX_CHUNK."""
     n_samples = scenario.simulation.duration_s / scenario.flight_software.control_period_s + 1.0
-    per_member = 1.5 * estimate_run_bytes(1, n_samples, len(scenario.spacecraft.wheels), scenario.optional_stages(), 0.0)
+    size = lambda n: estimate_run_bytes(n, n_samples, len(scenario.spacecraft.wheels), scenario.optional_stages())  # noqa: E731
+    per_member = size(2) - size(1)  # what one more member records (adcs.config.budget)
     return max(1, min(n_members, MAX_CHUNK, int(CHUNK_BYTES // per_member)))
 
 
@@ -131,17 +132,19 @@ def fly_members(plan, draws: Draws | None, lo: int, hi: int, seed: int, *, keep_
 
 
 def fly_scenarios(plan, members: list[Scenario] | None, lo: int, hi: int, seed: int, *, keep_signals: bool = False,
-                  draws: Draws | None = None) -> ChunkResult:
+                  draws: Draws | None = None, noise_of: int | None = None) -> ChunkResult:
     """Fly the given member scenarios (None: the nominal) as members lo..hi-1 (their noise
-    keys) of one batch and evaluate every requirement on each (falsification flies its own
-    parameter values this way: ``Draws.with_values``)."""
+    keys; ``noise_of``: every one with member noise_of's) of one batch and evaluate every
+    requirement on each (falsification flies its own parameter values this way, with one
+    member's noise: ``Draws.with_values``)."""
     try:
-        built = build(plan.scenario, plan.path.parent, batch_size=hi - lo, seed=seed, first_member=lo, members=members)
+        built = build(plan.scenario, plan.path.parent, batch_size=hi - lo, seed=seed, first_member=lo, members=members,
+                      member_ids=None if noise_of is None else [noise_of] * (hi - lo))
         _, signals = run_scenario(plan.scenario, plan.path, built=built)
     except Exception as exc:  # noqa: BLE001 - a crashing member must not take the campaign down
         if hi - lo > 1:
-            return merge([fly_scenarios(plan, None if members is None else members[k - lo:k - lo + 1], k, k + 1, seed, draws=draws)
-                          for k in range(lo, hi)])
+            return merge([fly_scenarios(plan, None if members is None else members[k - lo:k - lo + 1], k, k + 1, seed,
+                                        draws=draws, noise_of=noise_of) for k in range(lo, hi)])
         return crashed(plan, draws, lo, seed, exc)
     verdicts = [[replace(evaluate(sel.requirement, signals, member=b), member=lo + b, evidence={}) for b in range(hi - lo)]
                 for sel in plan.selected]

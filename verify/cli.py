@@ -1,5 +1,6 @@
 """adcs-verify SCENARIO.yaml [MORE.yaml ...] [--out DIR] [--report FILE.html] [--seed N] [--monte-carlo N | --member K]
 [--workers N | --scheduler ADDRESS] [--format text|markdown]
+adcs-verify falsify SCENARIO.yaml --requirement ID [--budget N] [--seed N] [--out DIR] (verify.falsify, docs/robustness.md)
 
 Exit codes: 0 every requirement passes; 1 any fail, untested or error; 2 bad input (usage,
 YAML, schema: one message per problem naming file, line and field); 3 internal error.
@@ -84,6 +85,8 @@ def prepare(path: Path, seed: int | None = None, members: int = 1, member: int |
             selected.append(by_id[rid])
     try:
         draws = draws_of(path, data, marks, scenario, run_seed)
+        if member is None and members == 1 and draws is not None and all(p.spec.scale() == 0.0 for p in draws.params):
+            member = 0  # every dispersion pinned (zero width): the scenario flies as its one member (verify.counterexample)
         if member is not None:
             built = build(scenario, path.parent, seed=run_seed, first_member=member,
                           members=None if draws is None else [draws.scenario(member)])
@@ -191,6 +194,11 @@ def _internal_error(exc: Exception, out: Path | None) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] == "falsify":
+        from verify.falsify import falsify_main
+
+        return falsify_main(argv[1:])
     parser = argparse.ArgumentParser(
         prog="adcs-verify", description="Fly ADCS scenarios and verify their requirements."
     )

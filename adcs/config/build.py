@@ -17,7 +17,9 @@ from datetime import timedelta
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
+from adcs import derived_cache
 from adcs.actuators.magnetorquer import magnetorquers_from_config
 from adcs.actuators.reaction_wheel import drive_from_config
 from adcs.batching import batched, per_member_leaves, stack_members, take_members
@@ -206,7 +208,7 @@ def _member_inputs(scenario: Scenario, ctx: _Shared, scenario_dir: Path, keys: n
 
 def build(
     scenario: Scenario, scenario_dir: Path, *, batch_size: int = 1, seed: int | None = None, first_member: int = 0,
-    members: list[Scenario] | None = None,
+    members: list[Scenario] | None = None, member_ids: list[int] | None = None,
 ) -> BuiltScenario:
     """Turn a validated scenario into kernel inputs for ``batch_size`` members, numbered from
     ``first_member``, each with its own noise key derived from the run seed (``seed``, else the
@@ -217,15 +219,26 @@ def build(
     and the flight software is designed on its spacecraft (a controller is designed once, on
     the nominal inertia, and flies every member's); every member's own parameters take its
     rows. Member m's rows equal its build alone (``members=[its scenario]``, batch of one).
+    ``member_ids``: the members' numbers, for their noise keys, when not first_member, first_member + 1, ...
+    (falsification flies every candidate with one member's noise).
     """
-    seed = scenario.simulation.seed if seed is None else seed
-    n = batch_size
+    ids = list(range(first_member, first_member + batch_size)) if member_ids is None else list(member_ids)
+    if len(ids) != batch_size:
+        raise ValueError(f"{len(ids)} member numbers for a batch of {batch_size}")
+    with threadpool_limits(1, user_api="blas"):
+        return _build(scenario, scenario_dir, batch_size, scenario.simulation.seed if seed is None else seed, ids, members)
+
+
+def _build(scenario, scenario_dir, n, seed, ids, members) -> BuiltScenario:
+    # (with BLAS on one thread: OpenBLAS threads on the set-up's 4x4 and 9x9 matrices cost
+    # milliseconds a call on a busy machine, measured 12 ms per expm against 14 us)
     ctx = _shared(scenario)
-    keys = member_keys(seed, range(first_member, first_member + n))
+    keys = member_keys(seed, ids)
     if members is not None and len(members) != n:
         raise ValueError(f"{len(members)} member scenarios for a batch of {n}")
     if members is not None and n == 1:
-        inputs, guidance, design = _member_inputs(members[0], ctx, scenario_dir, keys)
+        with derived_cache.lookup_only():
+            inputs, guidance, design = _member_inputs(members[0], ctx, scenario_dir, keys)
     else:
         inputs, guidance, design = _member_inputs(scenario, ctx, scenario_dir, keys)
     if members is not None and n > 1:
@@ -245,12 +258,18 @@ def _with_member_rows(nominal, members, ctx, scenario_dir, keys, inputs, guidanc
     one_inputs, one_guidance, _ = _member_inputs(nominal, ctx, scenario_dir, keys[:1])
     mask = per_member_leaves(inputs, one_inputs, keys.size)
     guidance_mask = per_member_leaves(guidance, one_guidance, keys.size)
+    differ = [k for k, member in enumerate(members) if _guidance_inputs(member) != _guidance_inputs(nominal)]
+    together = _generated_together(nominal, [members[k] for k in differ], ctx, keys[differ]) if differ else None
     singles, guidances = [], []
-    for k, member in enumerate(members):
-        own = None if _guidance_inputs(member) != _guidance_inputs(nominal) else take_members(guidance, guidance_mask, k, k + 1)
-        single, single_guidance, _ = _member_inputs(member, ctx, scenario_dir, keys[k:k + 1], own)
-        singles.append(single)
-        guidances.append(single_guidance)
+    with derived_cache.lookup_only():  # a member's own set-up (a dispersed wheel, design) is not kept
+        for k, member in enumerate(members):
+            if k not in differ:
+                own = take_members(guidance, guidance_mask, k, k + 1)
+            else:
+                own = None if together is None else take_members(together, guidance_mask, differ.index(k), differ.index(k) + 1)
+            single, single_guidance, _ = _member_inputs(member, ctx, scenario_dir, keys[k:k + 1], own)
+            singles.append(single)
+            guidances.append(single_guidance)
 
     def shared_changed(k, where):
         raise FieldError(("dispersions",), f"member {k}'s draws change {where}, which the members of a batch share "
@@ -260,17 +279,41 @@ def _with_member_rows(nominal, members, ctx, scenario_dir, keys, inputs, guidanc
             stack_members(guidance, guidances, guidance_mask, shared_changed))
 
 
+def _generated_together(nominal: Scenario, members: list[Scenario], ctx: _Shared, keys: np.ndarray) -> GuidanceBuild | None:
+    """The target law of members whose own differs from the nominal only in its thrust
+    generator's per-member settings (shift sizes, firing torque), generated in one vectorised
+    call (adcs.fsw.guidance member_laws); None when they differ otherwise (each is then built alone)."""
+    law = nominal.flight_software.target_law
+    if len(members) < 2 or getattr(law, "type", None) != "thrust_vector" or not hasattr(law.generator, "settings"):
+        return None
+    laws = [m.flight_software.target_law for m in members]
+    same_rest = all(m.targets == nominal.targets and m.initial.attitude == nominal.initial.attitude and
+                    hasattr(own.generator, "settings") and own.model_dump(exclude={"generator"}) == law.model_dump(exclude={"generator"})
+                    for m, own in zip(members, laws))
+    if not same_rest:
+        return None
+    try:
+        return target_law_from_config(law, nominal.targets, nominal.initial.attitude.as_quaternion(), keys.size, member_keys=keys,
+                                      duration_s=float(ctx.t_s[-1]), t_s=ctx.t_s, r_i_m=ctx.env.r_i_m, v_i_m_s=ctx.env.v_i_m_s,
+                                      member_laws=laws)
+    except ValueError:  # generators that differ in more than those settings
+        return None
+
+
 def dispersion_reach(nominal: Scenario, probe: Scenario, scenario_dir: Path) -> tuple[list[str], list[str]]:
     """What a dispersed parameter reaches: the (per-member, shared) kernel input fields that
     differ between a build of ``probe`` (the nominal with that parameter moved) and of the
     nominal, for one member. Per-member fields are what a dispersion may change; a shared one
     (the time grid, the environment, schedules' times) cannot vary within a batch; none at all
     means the simulator never reads the parameter (its model is not fitted or not enabled)."""
-    ctx, ctx_probe = _shared(nominal), _shared(probe)
+    with derived_cache.lookup_only():
+        ctx_probe = _shared(probe)
+    ctx = _shared(nominal)
     shared = [name for name in ("timing", "t_s", "env", "albedo") if not _same_tree(getattr(ctx, name), getattr(ctx_probe, name))]
     keys = member_keys(0, [0])
     one, one_guidance, _ = _member_inputs(nominal, ctx, scenario_dir, keys)
-    moved, moved_guidance, _ = _member_inputs(probe, ctx, scenario_dir, keys)
+    with derived_cache.lookup_only():
+        moved, moved_guidance, _ = _member_inputs(probe, ctx, scenario_dir, keys)
     two, two_guidance, _ = _member_inputs(nominal, ctx, scenario_dir, member_keys(0, [0, 1]))
     per_member = []
     for a, b, mask, prefix in ((one, moved, per_member_leaves(two, one, 2), ""),

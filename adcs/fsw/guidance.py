@@ -218,13 +218,15 @@ def _empty_firings(n_members: int) -> ThrusterFirings:
 
 def target_law_from_config(
     law, targets, q_initial, n_members: int, *, member_keys=None, duration_s: float | None = None,
-    t_s=None, r_i_m=None, v_i_m_s=None,
+    t_s=None, r_i_m=None, v_i_m_s=None, member_laws=None,
 ) -> GuidanceBuild:
     """TargetParams (and the generator's firings) from the validated target law (None: the
     quaternion schedule of ``targets``). The generator needs ``member_keys`` (N,) and
     ``duration_s``. With the frame grid ``t_s`` (T,) and the environment's ``r_i_m``,
     ``v_i_m_s`` (T, 3), ``q_ti`` of the other laws is filled with the target each row gives at
-    its first frame (for target-change events); without them it holds ``q_initial``."""
+    its first frame (for target-change events); without them it holds ``q_initial``.
+    ``member_laws``: each member's own law, differing from ``law`` only in its generator's
+    per-member settings (adcs.fsw.thrust_guidance.MEMBER_SETTINGS), generated in one call."""
     q_initial = np.asarray(q_initial, dtype=np.float64)
     if law is None:
         return GuidanceBuild(targets_from_config(targets, q_initial, n_members), _empty_firings(n_members), None)
@@ -235,7 +237,9 @@ def target_law_from_config(
         if law.generator is not None:
             if member_keys is None or duration_s is None:
                 raise ValueError("the thrust-vector generator needs member_keys and duration_s")
-            schedule, firings = thrust_guidance_from_config(law.generator, member_keys, duration_s, q_initial)
+            schedule, firings = thrust_guidance_from_config(
+                law.generator, member_keys, duration_s, q_initial,
+                None if member_laws is None else [m.generator for m in member_laws])
             times, thrust = schedule.times_s, schedule.thrust_i
         else:
             times = np.array([r.time_s for r in law.schedule], dtype=np.float64)

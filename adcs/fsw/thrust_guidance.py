@@ -67,7 +67,7 @@ to merge into the scheduled external torque (:func:`add_firings`), and after fli
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 from typing import Literal, NamedTuple
 
 import numpy as np
@@ -129,6 +129,32 @@ class GeneratorSettings:
     firing_torque_n_m: float
     torque_direction: str  # "random" | "fixed"
     torque_axis_b: tuple[float, float, float]  # unit; used when fixed
+
+
+#: settings the members of one batch may each have their own of (Monte Carlo dispersions of the
+#: shift sizes and the firing jolt): :func:`stack_settings` makes them (N,) arrays and one
+#: :func:`generate` call serves every member, each exactly as its own call would
+MEMBER_SETTINGS = ("shift_mean_rad", "shift_std_rad", "shift_min_rad", "shift_max_rad", "adjustment_std_rad", "firing_torque_n_m")
+
+
+def stack_settings(per_member: list[GeneratorSettings]) -> GeneratorSettings | None:
+    """Members' settings as one, MEMBER_SETTINGS as (N,) arrays; None if they differ in any other."""
+    first = per_member[0]
+    others = [f.name for f in fields(GeneratorSettings) if f.name not in MEMBER_SETTINGS]
+    if any(getattr(s, f) != getattr(first, f) for s in per_member[1:] for f in others):
+        return None
+    return replace(first, **{f: np.array([getattr(s, f) for s in per_member], dtype=np.float64) for f in MEMBER_SETTINGS})
+
+
+def _member_row(s: GeneratorSettings, b: int) -> GeneratorSettings:
+    """Member b's own settings out of stacked ones."""
+    return replace(s, **{f: float(np.asarray(getattr(s, f)).reshape(-1)[b]) if np.ndim(getattr(s, f)) else getattr(s, f)
+                         for f in MEMBER_SETTINGS})
+
+
+def _per_member(x, ndim: int):
+    """A setting against (N, ...) arrays of ``ndim`` dimensions: an (N,) array as (N, 1, ...), a number as it is."""
+    return np.reshape(x, (-1,) + (1,) * (ndim - 1)) if np.ndim(x) else x
 
 
 def _preset_doc(name: str, unit: str) -> str:
@@ -318,9 +344,12 @@ def shift_location_deg(mean_deg: float, std_deg: float, min_deg: float, max_deg:
 
 
 def _shift_angles(s: GeneratorSettings, u: np.ndarray) -> np.ndarray:
-    """theta (rad) from uniforms u by the inverse CDF of the truncated normal."""
+    """theta (rad) from uniforms u (N, C) by the inverse CDF of the truncated normal (with
+    members' own shift settings: row by row, each as its own call computes it)."""
     from scipy.stats import truncnorm
 
+    if any(np.ndim(getattr(s, f)) for f in ("shift_mean_rad", "shift_std_rad", "shift_min_rad", "shift_max_rad")):
+        return np.concatenate([_shift_angles(_member_row(s, b), u[b:b + 1]) for b in range(u.shape[0])])
     mean, std = s.shift_mean_rad / DEG, s.shift_std_rad / DEG
     lo, hi = s.shift_min_rad / DEG, s.shift_max_rad / DEG
     if std == 0.0:
@@ -333,12 +362,19 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b for rows of (N, 3): np.cross's own products and differences (the same bits),
+    without its axis handling, which cost most of a small batch's generation time."""
+    a0, a1, a2, b0, b1, b2 = a[:, 0], a[:, 1], a[:, 2], b[:, 0], b[:, 1], b[:, 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _turn(t: np.ndarray, angle: np.ndarray, psi: np.ndarray) -> np.ndarray:
     """cos(angle) t + sin(angle) w, w = cos(psi) p1 + sin(psi) p2 with (p1, p2, t) right-handed
     orthonormal; p1 from the inertial axis least aligned with t (rows of (N, 3))."""
     helper = np.eye(3)[np.argmin(np.abs(t), axis=-1)]
-    p1 = _unit(np.cross(t, helper))
-    p2 = np.cross(t, p1)
+    p1 = _unit(_cross(t, helper))
+    p2 = _cross(t, p1)
     w = np.cos(psi)[:, None] * p1 + np.sin(psi)[:, None] * p2
     return _unit(np.cos(angle)[:, None] * t + np.sin(angle)[:, None] * w)
 
@@ -375,7 +411,7 @@ def generate(
     u_adj = _uniforms(keys, adj_counter).reshape(n, n_cycles, n_adj)
     u_adj_axis = _uniforms(keys, adj_counter + 1).reshape(n, n_cycles, n_adj)
     theta = _shift_angles(s, u_shift)
-    delta = s.adjustment_std_rad * np.sqrt(-2.0 * np.log(u_adj))
+    delta = _per_member(s.adjustment_std_rad, 3) * np.sqrt(-2.0 * np.log(u_adj))
 
     rows = 1 + n_adj
     thrust = np.empty((n, n_cycles * rows, 3))
@@ -397,7 +433,7 @@ def generate(
         direction = np.broadcast_to(np.asarray(s.torque_axis_b, dtype=float), (n, n_cycles, 3))
     firings = ThrusterFirings(
         times_s=shared(t_c + s.firing_time_s),
-        torque_b_n_m=np.array(s.firing_torque_n_m * direction, dtype=np.float64, order="C").reshape(n, n_cycles, 3),
+        torque_b_n_m=np.array(_per_member(s.firing_torque_n_m, 3) * direction, dtype=np.float64, order="C").reshape(n, n_cycles, 3),
         durations_s=shared(np.full(n_cycles, s.firing_duration_s)),
     )
     return ThrustSchedule(shared(times), np.ascontiguousarray(thrust), kind), firings
@@ -430,11 +466,14 @@ def generate_phases(
 
 
 def thrust_guidance_from_config(
-    cfg: ThrustGuidanceConfig | list[ThrustGuidanceConfig], member_keys, duration_s: float, q_initial_bi
+    cfg: ThrustGuidanceConfig | list[ThrustGuidanceConfig], member_keys, duration_s: float, q_initial_bi,
+    per_member: list[ThrustGuidanceConfig] | None = None,
 ) -> tuple[ThrustSchedule, ThrusterFirings]:
     """:func:`generate` (a list of sections: :func:`generate_phases`) from the validated
     configuration; the first shift starts from the first section's ``initial_thrust_i`` or,
-    absent, from the body +X axis of the initial attitude q_initial_bi ((4,) or (N, 4))."""
+    absent, from the body +X axis of the initial attitude q_initial_bi ((4,) or (N, 4)).
+    ``per_member``: each member's own one-section configuration, differing from ``cfg`` only in
+    MEMBER_SETTINGS (:func:`stack_settings`; ValueError otherwise)."""
     sections = cfg if isinstance(cfg, list) else [cfg]
     n = np.atleast_1d(np.asarray(member_keys)).shape[0]
     if sections[0].initial_thrust_i is not None:
@@ -443,7 +482,12 @@ def thrust_guidance_from_config(
         start = np.array(np.broadcast_to(body_x_inertial(q_initial_bi), (n, 3)))
     if isinstance(cfg, list):
         return generate_phases([c.settings() for c in sections], member_keys, duration_s, start)
-    return generate(cfg.settings(), member_keys, duration_s, start)
+    settings = cfg.settings()
+    if per_member is not None:
+        settings = stack_settings([c.settings() for c in per_member])
+        if settings is None or per_member[0].initial_thrust_i != cfg.initial_thrust_i:
+            raise ValueError("the members' generators differ in more than their shift sizes and firing torque")
+    return generate(settings, member_keys, duration_s, start)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -1,0 +1,191 @@
+"""Monte Carlo campaigns (verify.campaign): dispersions applied and recorded, members that fly
+the same in any batch and alone, campaign statistics, fail-closed crashes, resumable chunks."""
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+import verify.campaign as campaign
+from adcs.config.build import build
+from adcs.config.units import DEG
+from adcs.run import record_to_signals
+from adcs.simulation import fly
+from verify.cli import main, prepare
+from verify.statistics import clopper_pearson, lower_bound, members_needed
+
+
+def _mc(root, tmp_path, duration_s=200.0, dispersions=None, ids=("AC.07", "AC.17"), name="canx45_ato_monte_carlo.yaml"):
+    data = yaml.safe_load((root / "scenarios" / name).read_text())
+    data["simulation"]["duration_s"] = duration_s
+    if dispersions is not None:
+        data["dispersions"] = dispersions
+    data["requirements"] = [{"file": str(root / "requirements" / "canx45.yaml"), "ids": list(ids)}]
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def _signals(plan, members, first):
+    built = build(plan.scenario, plan.path.parent, batch_size=len(members), first_member=first, seed=plan.seed,
+                  members=[plan.draws.scenario(k) for k in members])
+    return built, record_to_signals(built, fly(built.inputs), {})
+
+
+def test_member_k_of_a_campaign_equals_its_single_run_bit_for_bit(root, tmp_path):
+    plan = prepare(_mc(root, tmp_path), None, 4)
+    _, batch = _signals(plan, range(4), 0)
+    _, alone = _signals(plan, [2], 2)
+    for name, channel in batch.channels.items():
+        k = 2 if channel.values.shape[0] == 4 else 0
+        assert np.array_equal(channel.values[k], alone.channels[name].values[0], equal_nan=True), name
+    assert not np.array_equal(batch["q_bi"][1], batch["q_bi"][2])  # the members do differ
+
+
+def test_the_cli_member_option_reproduces_the_campaign_member(root, tmp_path):
+    path = _mc(root, tmp_path)
+    main([str(path), "--monte-carlo", "3", "--out", str(tmp_path / "mc")])
+    main([str(path), "--member", "1", "--out", str(tmp_path / "one")])
+    mc = json.loads((tmp_path / "mc" / "results.json").read_text())["runs"][0]
+    one = json.loads((tmp_path / "one" / "results.json").read_text())["runs"][0]
+    assert one["member"] == 1 and one["member_parameters"][0] == mc["member_parameters"][1]
+    for r_mc, r_one in zip(mc["requirements"], one["requirements"]):
+        assert r_one["value"] == r_mc["members"][1]["value"], r_mc["id"]
+        assert r_one["members"][0]["member"] == 1
+
+
+def test_dispersed_values_are_recorded_and_are_what_the_simulator_flies(root, tmp_path):
+    plan = prepare(_mc(root, tmp_path), None, 3)
+    built, _ = _signals(plan, range(3), 0)
+    inertia = built.inputs.plant.inertia_b
+    for k in range(3):
+        values = plan.draws.values(k)
+        assert inertia[k, 2, 2] == values["spacecraft.inertia_kg_m2[2][2]"]
+        assert inertia[k, 0, 1] == inertia[k, 1, 0] == values["spacecraft.inertia_kg_m2[0][1]"]
+        np.testing.assert_array_equal(built.inputs.x0[k, :3], np.array(values["initial.rate_deg_s"]) * DEG)
+    assert len({inertia[k, 2, 2] for k in range(3)}) == 3
+    # the flight software is designed on the nominal inertia: every member flies the same gains
+    assert np.array_equal(built.inputs.controller.k_e[0], built.inputs.controller.k_e[2])
+
+
+def test_zero_width_dispersions_give_identical_members(root, tmp_path):
+    zero = [{"parameter": "spacecraft.inertia_kg_m2[2][2]", "distribution": "normal", "sigma": 0.0, "unit": "%"},
+            {"parameter": "initial.rate_deg_s", "distribution": "uniform", "low": 0.0, "high": 0.0}]
+    path = _mc(root, tmp_path, 60.0, zero, name="canx45_slew90.yaml", ids=("AC.16",))
+    plan = prepare(path, None, 3)
+    _, signals = _signals(plan, range(3), 0)
+    nominal = plan.scenario
+    for k in range(3):
+        assert plan.draws.values(k)["spacecraft.inertia_kg_m2[2][2]"] == nominal.spacecraft.inertia_kg_m2[2][2]
+    # this scenario flies without sensor noise: identical parameters, identical members
+    for name, channel in signals.channels.items():
+        assert all(np.array_equal(channel.values[0], channel.values[k], equal_nan=True) for k in range(channel.values.shape[0])), name
+
+
+@pytest.mark.parametrize("k, n, lo, hi", [
+    # exact 95 % intervals as published: 81/263 and 15/148 in Newcombe, Stat. Med. 17 (1998) 857, table II
+    # ("exact" method); 5/10 as R's binom.test(5, 10); 0/10 and 10/10 in closed form, 1 - 0.025^(1/10)
+    (0, 10, 0.0, 0.3085),
+    (5, 10, 0.1871, 0.8129),
+    (10, 10, 0.6915, 1.0),
+    (81, 263, 0.2527, 0.3676),
+    (15, 148, 0.0578, 0.1617),
+])
+def test_clopper_pearson_against_published_values(k, n, lo, hi):
+    got = clopper_pearson(k, n)
+    assert got == pytest.approx((lo, hi), abs=5e-5)
+
+
+def test_the_statistical_criterion_needs_enough_passing_members():
+    assert members_needed(0.99, 0.95) == 299
+    assert lower_bound(299, 299, 0.95) >= 0.99 > lower_bound(298, 298, 0.95)
+    assert lower_bound(0, 5, 0.95) == 0.0
+
+
+def test_a_statistical_requirement_is_judged_on_the_campaign(root, tmp_path):
+    reqs = yaml.safe_load((root / "requirements" / "canx45.yaml").read_text())
+    ac17 = next(r for r in reqs["requirements"] if r["id"] == "AC.17")
+    ac17 |= {"id": "AC.17-P", "probability": 0.5, "confidence": 0.9}
+    (tmp_path / "reqs.yaml").write_text(yaml.safe_dump({"requirements": [ac17]}))
+    path = _mc(root, tmp_path, 200.0)
+    data = yaml.safe_load(path.read_text())
+    data["requirements"] = [{"file": str(tmp_path / "reqs.yaml")}]
+    path.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    code = main([str(path), "--monte-carlo", "4", "--out", str(out)])
+    r = json.loads((out / "results.json").read_text())["runs"][0]["requirements"][0]
+    passed = r["monte_carlo"]["passed"]
+    bound = lower_bound(passed, 4, 0.9)
+    assert r["value"] == pytest.approx(bound) and r["limit"] == 0.5 and r["monte_carlo"]["criterion"]["lower_bound"] == pytest.approx(bound)
+    assert r["verdict"] == ("pass" if bound >= 0.5 else "fail") and code == (0 if bound >= 0.5 else 1)
+    assert "with probability >= 0.5 at 90 % confidence" in r["statement"]
+
+
+def test_a_crashing_member_is_an_error_with_its_seed_and_the_rest_complete(root, tmp_path, monkeypatch, capsys):
+    real = campaign.run_scenario
+    from adcs.noise import member_keys
+
+    bad_key = member_keys(1, [2])[0]
+
+    def flaky(scenario, path, *, built):
+        if bad_key in built.inputs.member_keys:
+            raise FloatingPointError("planted crash")
+        return real(scenario, path, built=built)
+
+    monkeypatch.setattr(campaign, "run_scenario", flaky)
+    out = tmp_path / "out"
+    code = main([str(_mc(root, tmp_path, 100.0)), "--monte-carlo", "4", "--out", str(out)])
+    assert code == 1
+    run = json.loads((out / "results.json").read_text())["runs"][0]
+    for r in run["requirements"]:
+        verdicts = [m["verdict"] for m in r["members"]]
+        assert verdicts[2] == "error" and "error" not in verdicts[:2] + verdicts[3:]
+        assert "planted crash" in r["members"][2]["note"] and "--member 2" in r["members"][2]["note"]
+        assert r["monte_carlo"]["errors"][0]["member"] == 2
+        assert r["verdict"] != "pass"
+
+
+def test_an_interrupted_campaign_resumes_from_its_saved_chunks(root, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(campaign, "MAX_CHUNK", 2)
+    path, out = _mc(root, tmp_path, 100.0), tmp_path / "out"
+    flown = []
+    real = campaign.fly_scenarios
+
+    def interrupted(plan, members, lo, hi, seed, **kw):
+        flown.append(lo)
+        if lo == 4 and len(flown) < 4:
+            raise KeyboardInterrupt  # the campaign is killed while it flies its third chunk
+        return real(plan, members, lo, hi, seed, **kw)
+
+    monkeypatch.setattr(campaign, "fly_scenarios", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        main([str(path), "--monte-carlo", "6", "--out", str(out)])
+    assert sorted(p.name for p in (out / "scenario" / "campaign").glob("chunk-*.json")) == [
+        "chunk-000000-000002.json", "chunk-000002-000004.json"]
+    code = main([str(path), "--monte-carlo", "6", "--out", str(out)])
+    assert "resuming: 4 of 6 members already flown" in capsys.readouterr().err
+    assert flown[3] == 4 and len(flown) == 5  # only the missing chunk flies again (then the plots' member alone)
+    resumed = json.loads((out / "results.json").read_text())["runs"][0]["requirements"]
+    monkeypatch.setattr(campaign, "fly_scenarios", real)
+    main([str(path), "--monte-carlo", "6", "--out", str(tmp_path / "fresh")])
+    fresh = json.loads((tmp_path / "fresh" / "results.json").read_text())["runs"][0]["requirements"]
+    assert [r["members"] for r in resumed] == [r["members"] for r in fresh]
+    assert code in (0, 1)
+
+
+@pytest.mark.parametrize("dispersion, message", [
+    ({"parameter": "spacecraft.inertia_kg_m2[3][0]", "distribution": "normal", "sigma": 1}, "names no parameter"),
+    ({"parameter": "spacecraft.name", "distribution": "normal", "sigma": 1}, "only numbers"),
+    ({"parameter": "simulation.duration_s", "distribution": "uniform", "low": 0, "high": 10}, "cannot be dispersed"),
+    ({"parameter": "spacecraft.mass_kg", "distribution": "normal", "sigma": 0.1}, "changes nothing the simulator flies"),
+    ({"parameter": "initial.rate_deg_s", "distribution": "normal", "sigma": 1, "unit": "s"}, "does not measure"),
+    ({"parameter": "spacecraft.inertia_kg_m2[0][0]", "distribution": "uniform", "low": 1, "high": 0}, "is below low"),
+])
+def test_bad_dispersions_are_exit_2_at_their_line_before_anything_flies(root, tmp_path, capsys, dispersion, message):
+    path = _mc(root, tmp_path, 60.0, [dispersion], name="canx45_slew90.yaml", ids=("AC.16",))
+    out = tmp_path / "out"
+    assert main([str(path), "--monte-carlo", "2", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and f"{path}:" in err and "dispersions[0]" in err, err
+    assert not out.exists()
