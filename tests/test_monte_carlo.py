@@ -189,3 +189,12 @@ def test_bad_dispersions_are_exit_2_at_their_line_before_anything_flies(root, tm
     err = capsys.readouterr().err
     assert message in err and f"{path}:" in err and "dispersions[0]" in err, err
     assert not out.exists()
+
+
+def test_a_campaign_report_has_its_statistics_histograms_and_worst_members(root, tmp_path):
+    out, report = tmp_path / "out", tmp_path / "report.html"
+    main([str(_mc(root, tmp_path, 100.0)), "--monte-carlo", "12", "--out", str(out), "--report", str(report)])
+    html = report.read_text()
+    assert html.count("Clopper-Pearson 95 % interval") == 2 and "mc_AC.07.png" in html and "mc_AC.17.png" in html
+    assert "The 10 worst of 12 members" in html and "Dispersed parameters of the worst members" in html
+    assert (out / "scenario" / "mc_AC.07.png").stat().st_size > 10_000

@@ -153,6 +153,10 @@ def _figure(png: bytes | None, alt: str, caption: str) -> str:
     return f'<figure><img src="data:image/png;base64,{data}" alt="{escape(alt)}"><figcaption>{escape(caption)}</figcaption></figure>'
 
 
+#: members listed per requirement of a campaign (its worst)
+MEMBER_ROWS = 10
+
+
 def _requirement(run: dict, req: dict, figures: dict[str, bytes]) -> str:
     """One requirement in full: its wording, verdict, numbers, members and evidence figure."""
     unit = req.get("unit") or ""
@@ -173,6 +177,29 @@ def _requirement(run: dict, req: dict, figures: dict[str, bytes]) -> str:
     rows = "\n".join(f"<tr><th>{name}</th><td>{value}</td></tr>" for name, value in fields)
     parts = [f'<h4 id="{_anchor(run, req)}">{escape(req["id"])} {_verdict(req["verdict"])}</h4>', f'<table class="fields">\n{rows}\n</table>']
     members = req.get("members") or []
+    mc = req.get("monte_carlo")
+    if mc:
+        lo, hi = mc["ci95"]
+        pct = mc.get("percentiles") or {}
+        campaign_rows = [
+            ("members passed", f'{mc["passed"]} of {mc["members"]}' + (f', {mc["untested"]} untested' if mc.get("untested") else "")
+             + (f', {len(mc["errors"])} error' if mc.get("errors") else "")),
+            ("pass fraction", f'{100 * mc["pass_fraction"]:.1f} % (Clopper-Pearson 95 % interval {100 * lo:.1f} to {100 * hi:.1f} %)'),
+            ("worst member", f'{mc["worst_member"]} (margin {_with_unit(mc["worst_margin"], mc["unit"], "+.3g")})'),
+            ("percentiles of the value", ", ".join(f"{k} {_with_unit(v, mc['unit'])}" for k, v in pct.items()) or "-"),
+        ]
+        if mc.get("criterion"):
+            c = mc["criterion"]
+            campaign_rows.append(("statistical criterion", f'P(pass) >= {c["probability"]:g} at {100 * c["confidence"]:g} % '
+                                                            f'confidence: lower bound {c["lower_bound"]:.4g}'))
+        parts.append(_table(["campaign", ""], [f"<tr><th>{escape(a)}</th><td>{escape(b)}</td></tr>" for a, b in campaign_rows],
+                            attrs=' class="fields"'))
+        name = f"mc_{safe_name(req['id'])}.png"
+        parts.append(_figure(figures.get(name), f"{req['id']} campaign histogram", f"{req['id']}: the members' values against the limit ({name})."))
+        if len(members) > MEMBER_ROWS:  # the worst members (and any error); every member is in results.json
+            ranked = sorted(members, key=lambda m: (m["verdict"] != "error", m["margin"] if m["margin"] is not None else float("inf")))
+            members = ranked[:MEMBER_ROWS]
+            parts.append(f'<p class="muted">The {MEMBER_ROWS} worst of {mc["members"]} members (every member: results.json).</p>')
     if len(members) > 1:
         worst = (req.get("batch") or {}).get("worst_member")
         member_rows = [
@@ -213,11 +240,29 @@ def _parameter_rows(parameters: list[dict], *, flag: bool) -> list[str]:
     return rows
 
 
+def _dispersed(run: dict) -> list[str]:
+    """A campaign's dispersed parameters: each requirement's worst member's values."""
+    by_member = {p["member"]: p["values"] for p in run.get("member_parameters") or [] if p.get("values")}
+    worst = {}
+    for req in run["requirements"]:
+        m = (req.get("batch") or {}).get("worst_member")
+        if m in by_member:
+            worst.setdefault(m, []).append(req["id"])
+    if not worst:
+        return []
+    rows = [f'<tr><td class="num">{m}</td><td>{escape(", ".join(ids))}</td><td><code>{escape(path)}</code></td>'
+            f'<td><code>{escape(_value(value))}</code></td></tr>'
+            for m, ids in worst.items() for path, value in by_member[m].items()]
+    return ["<h3>Dispersed parameters of the worst members</h3>",
+            _table(["member", "worst in", "parameter", "value"], rows, attrs=' class="parameters"')]
+
+
 def _run(run: dict, figures: dict[str, bytes]) -> str:
     """A run's section: requirements, traceability, run plots, controller design, assumptions, parameters."""
     parts = [f'<section class="run" id="{_anchor(run)}">', f"<h2>Run {escape(run['name'])}</h2>",
              f"<p>{escape(run.get('description') or '')}</p>", "<h3>Requirements</h3>"]
     parts += [_requirement(run, req, figures) for req in run["requirements"]] or ['<p class="muted">No requirement selected.</p>']
+    parts += _dispersed(run)
     parts += ["<h3>Traceability</h3>", _traceability(run), "<h3>Run plots</h3>"]
     plots = [_figure(figures[name], name, f"{name}: {caption}") for name, caption in RUN_PLOTS.items() if name in figures]
     parts += plots or ['<p class="muted">No run plot.</p>']

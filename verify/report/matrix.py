@@ -78,7 +78,7 @@ def campaign_rows(run: dict) -> list[list[str]]:
     and 95th percentiles of the value; [] for a run of one member."""
     from verify.campaign import monte_carlo_summary
 
-    if run["members"] <= 1:
+    if run.get("members", 1) <= 1:
         return []
     rows = [["requirement", "verdict", "passed", "pass fraction [95 % interval]", "worst member (margin)", "p5 / p50 / p95"]]
     for r in run["results"]:
