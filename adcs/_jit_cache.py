@@ -29,11 +29,15 @@ KEEP_OTHER = 2  # fingerprint directories of other sources kept besides the curr
 IN_USE_S = 3600.0  # a directory used this recently is never removed
 
 
-@functools.lru_cache(maxsize=None)
 def source_fingerprint() -> str:
     """SHA-256 (first 16 hex digits) over the paths and bytes of the package's .py files (read
     once per process)."""
-    root = Path(__file__).resolve().parent
+    return tree_fingerprint(Path(__file__).resolve().parent)
+
+
+@functools.lru_cache(maxsize=None)
+def tree_fingerprint(root: Path) -> str:
+    """SHA-256 (first 16 hex digits) over the relative paths and bytes of the .py files under ``root``."""
     digest = hashlib.sha256()
     for path in sorted(root.rglob("*.py")):
         digest.update(str(path.relative_to(root)).encode())

@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-COMMAND = [sys.executable, "-m", "verify.cli", str(ROOT / "scenarios" / "canx45_slew90.yaml")]
+COMMAND = [sys.executable, "-m", "verify.cli", str(ROOT / "scenarios" / "canx45_slew90.yaml"), "--no-cache"]  # fly, not the result cache
 TARGETS_S = {"without --out": 1.5, "with --out": 3.0}  # the targets, warm, 2 cores
 
 

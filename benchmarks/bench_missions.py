@@ -48,7 +48,7 @@ def measure(scenario, path: Path, repeat: int) -> dict:
 
 def command_s(path: Path) -> float:
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "verify.cli", str(path)], capture_output=True, cwd=ROOT)
+    subprocess.run([sys.executable, "-m", "verify.cli", str(path), "--no-cache"], capture_output=True, cwd=ROOT)
     return time.perf_counter() - start
 
 

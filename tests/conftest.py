@@ -32,3 +32,9 @@ def scenario_variant(tmp_path):
         return path
 
     return make
+
+
+@pytest.fixture(autouse=True)
+def _no_result_cache(monkeypatch):
+    """Every test flies what it verifies (tests/test_result_cache.py turns the cache on)."""
+    monkeypatch.setenv("ADCS_VERIFY_RESULT_CACHE", "off")

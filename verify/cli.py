@@ -1,8 +1,11 @@
 """adcs-verify SCENARIO.yaml [MORE.yaml ...] [--out DIR] [--report FILE.html] [--seed N] [--monte-carlo N | --member K]
 [--workers N | --scheduler ADDRESS] [--format text|markdown]
+[--baseline FILE.json [--update-baseline] [--tolerances FILE.yaml]] [--tap FILE] [--no-cache]
 adcs-verify falsify SCENARIO.yaml --requirement ID [--budget N] [--seed N] [--out DIR] (verify.falsify, docs/robustness.md)
+adcs-verify compare A B [--tolerances FILE.yaml] [--signals NAME,...] [--out DIR] (verify.gates.compare)
 
-Exit codes: 0 every requirement passes; 1 any fail, untested or error; 2 bad input (usage,
+Exit codes: 0 every requirement passes; 1 any fail, untested or error, or (--baseline) any
+margin regressed; 2 bad input (usage,
 YAML, schema: one message per problem naming file, line and field); 3 internal error.
 Everything that can be checked without flying is checked first, for every scenario: the
 schemas, the requirement files, the requirements against what the scenario records (signals,
@@ -27,11 +30,14 @@ from adcs.config.build import BuiltScenario, build
 from adcs.config.loader import ConfigError, FieldError, load_yaml, locate, validate
 from adcs.config.scenario_schema import Scenario
 from adcs.run import preview_signals, run_scenario
-from verify import preflight
+from verify import preflight, result_cache
 from verify.campaign import Draws, draws_of
 from verify.evaluate import evaluate_batch
+from verify.gates.gate import Gate, add_options
 from verify.output import OutputDirError, check_output_dir, check_output_file, write_bytes, write_with
+from verify.provenance import git_state
 from verify.report.findings import findings, findings_text
+from verify.report.parameters import effective_parameters
 from verify.report.junit import junit_document
 from verify.report.matrix import markdown_matrix, matrix_text
 from verify.report.results import dumps, results_document
@@ -113,70 +119,103 @@ def _run_dir_names(plans: list[Plan]) -> list[str]:
     return names
 
 
-def execute(plans: list[Plan], out: Path | None, report: Path | None, log, engine=None) -> list[dict]:
+def execute(plans: list[Plan], out: Path | None, report: Path | None, log, engine=None, use_cache: bool = True) -> list[dict]:
     """Fly every scenario (a campaign in chunks, verify.campaign, through ``engine`` when given:
-    verify.distributed), evaluate its requirements on every member, write artefacts; returns the runs."""
+    verify.distributed), or take its cached result (verify.result_cache), evaluate its
+    requirements on every member, write artefacts; returns the runs."""
     runs = []
-    if not kernel_is_cached("simulation._fly_members"):
-        log("compiling the simulation kernel for this machine (once, about a minute; cached afterwards) ...")
+    cache_root = result_cache.cache_root() if use_cache else None
+    compile_note = not kernel_is_cached("simulation._fly_members")
     for plan, dir_name in zip(plans, _run_dir_names(plans)):
-        sim = plan.scenario.simulation
-        n = plan.members
-        log(f"flying {plan.path} ({sim.duration_s:g} s simulated, step {sim.step_s:g} s"
-            + (f", {n} members" if n > 1 else "") + (f", member {plan.member}" if plan.member is not None else "") + ") ...")
-        started = time.perf_counter()
-        if n > 1:
-            from verify.campaign_run import fly_campaign
-
-            checkpoint = None if out is None else out / dir_name / "campaign"
-            results, signals, signal_members, values = fly_campaign(plan, log, checkpoint=checkpoint, engine=engine)
-        else:
-            built, signals = run_scenario(plan.scenario, plan.path, built=plan.built)
-            results = [evaluate_batch(sel.requirement, signals) for sel in plan.selected]
-            if plan.member is not None:
-                results = [replace(r, members=[replace(v, member=plan.member) for v in r.members]) for r in results]
-            signal_members = [0 if plan.member is None else plan.member]
-            values = [] if plan.draws is None or plan.member is None else [plan.draws.values(plan.member)]
-        log(f"  done in {time.perf_counter() - started:.2f} s wall")
+        key = result_cache.run_key(plan.path, plan.scenario, seed=plan.seed, members=plan.members, member=plan.member)
         built = plan.built
         run = {
             "name": dir_name,
             "scenario": str(plan.path),
-            "scenario_sha256": signals.provenance["scenario_sha256"],
+            "scenario_sha256": key["scenario_sha256"],
             "seed": plan.seed,
             "spacecraft": plan.scenario.spacecraft.name,
             "description": plan.scenario.description,
-            "members": n,
+            "members": plan.members,
             "member": plan.member,
-            "results": results,
             "selected": plan.selected,
-            "findings": findings(signals),
             "controller_design": None if built.design is None else built.design.summary(),
-            "signals_members": signal_members,
-            "member_parameters": [{"member": (plan.member if plan.member is not None else k), "values": v} for k, v in enumerate(values)],
+            "parameters": effective_parameters(plan.scenario, plan.path),
+            "git": git_state(plan.path.resolve().parent),
         }
-        if out is not None or report is not None:
-            # plots cost matplotlib's import (0.3 s) and the drawing: only a run that keeps them pays
-            from verify.report.figures import campaign_figures, run_figures
-            from verify.report.parameters import effective_parameters
-
-            run["parameters"] = effective_parameters(plan.scenario, plan.path)
-            run["figures"] = run_figures(run, signals, plan.scenario, members=signal_members)
-            if n > 1:
-                run["figures"] |= campaign_figures(run, plan.scenario)
+        run_dir = None if out is None else out / dir_name
+        keeps_figures = out is not None or report is not None
+        entry = None if cache_root is None else result_cache.load(cache_root, key, signals=out is not None, figures=keeps_figures)
+        if entry is not None:
+            log(f"{plan.path}: cached result used (stored {entry.stored_utc}); --no-cache flies it again")
+            run |= {"results": entry.results, **entry.fields, "figures": entry.figures(),
+                    "cache": {"hit": True, "stored_utc": entry.stored_utc}}
+            if run_dir is not None:
+                entry.extract_flight_files(run_dir)
+        else:
+            if compile_note:
+                log("compiling the simulation kernel for this machine (once, about a minute; cached afterwards) ...")
+                compile_note = False
+            flown = _fly(plan, run_dir, keeps_figures, log, engine)
+            run |= flown | {"cache": {"hit": False}}
+            if cache_root is not None:
+                flight_files = {} if run_dir is None else {p.name: p for p in (run_dir / "signals.npz", run_dir / "thrust_events.csv") if p.is_file()}
+                fields = {k: flown[k] for k in ("findings", "signals_members", "member_parameters")}
+                try:
+                    result_cache.store(cache_root, key, flown["results"], fields, flown["figures"] if keeps_figures else None, flight_files)
+                except OSError as exc:  # an unwritable cache costs the next run its flight, never this one
+                    log(f"adcs-verify: could not cache the result of {plan.path} ({exc.strerror or exc})")
         runs.append(run)
-        if out is not None:
-            run_dir = out / dir_name
-            write_with(run_dir / "signals.npz", signals.save)
+        if run_dir is not None:
             if run["controller_design"] is not None:
                 write_bytes(run_dir / "controller_design.txt", run["controller_design"].encode() + b"\n")
             write_bytes(run_dir / "findings.txt", findings_text(run["findings"]).encode() + b"\n")
-            if n == 1 and built.guidance.firings.times_s.size:
-                write_bytes(run_dir / "thrust_events.csv", thrust_events_csv(built, signals).encode())
             for name, png in run["figures"].items():
                 write_bytes(run_dir / name, png)
             log(f"  wrote {run_dir}/ (signals.npz, findings.txt, {len(run['figures'])} plots)")
     return runs
+
+
+def _fly(plan: Plan, run_dir: Path | None, keeps_figures: bool, log, engine) -> dict:
+    """Fly one scenario and evaluate it: its results, findings, signals_members, member_parameters
+    and figures (none unless kept); writes signals.npz and thrust_events.csv into ``run_dir``."""
+    sim = plan.scenario.simulation
+    n = plan.members
+    log(f"flying {plan.path} ({sim.duration_s:g} s simulated, step {sim.step_s:g} s"
+        + (f", {n} members" if n > 1 else "") + (f", member {plan.member}" if plan.member is not None else "") + ") ...")
+    started = time.perf_counter()
+    if n > 1:
+        from verify.campaign_run import fly_campaign
+
+        checkpoint = None if run_dir is None else run_dir / "campaign"
+        results, signals, signal_members, values = fly_campaign(plan, log, checkpoint=checkpoint, engine=engine)
+    else:
+        built, signals = run_scenario(plan.scenario, plan.path, built=plan.built)
+        results = [evaluate_batch(sel.requirement, signals) for sel in plan.selected]
+        if plan.member is not None:
+            results = [replace(r, members=[replace(v, member=plan.member) for v in r.members]) for r in results]
+        signal_members = [0 if plan.member is None else plan.member]
+        values = [] if plan.draws is None or plan.member is None else [plan.draws.values(plan.member)]
+    log(f"  done in {time.perf_counter() - started:.2f} s wall")
+    flown = {
+        "results": results,
+        "findings": findings(signals),
+        "signals_members": signal_members,
+        "member_parameters": [{"member": (plan.member if plan.member is not None else k), "values": v} for k, v in enumerate(values)],
+        "figures": {},
+    }
+    if keeps_figures:
+        # plots cost matplotlib's import (0.3 s) and the drawing: only a run that keeps them pays
+        from verify.report.figures import campaign_figures, run_figures
+
+        flown["figures"] = run_figures(flown | {"selected": plan.selected}, signals, plan.scenario, members=signal_members)
+        if n > 1:
+            flown["figures"] |= campaign_figures(flown, plan.scenario)
+    if run_dir is not None:
+        write_with(run_dir / "signals.npz", signals.save)
+        if n == 1 and plan.built.guidance.firings.times_s.size:
+            write_bytes(run_dir / "thrust_events.csv", thrust_events_csv(plan.built, signals).encode())
+    return flown
 
 
 def _internal_error(exc: Exception, out: Path | None) -> int:
@@ -199,6 +238,10 @@ def main(argv: list[str] | None = None) -> int:
         from verify.falsify import falsify_main
 
         return falsify_main(argv[1:])
+    if argv and argv[0] == "compare":
+        from verify.gates.compare import main as compare_main
+
+        return compare_main(argv[1:])
     parser = argparse.ArgumentParser(
         prog="adcs-verify", description="Fly ADCS scenarios and verify their requirements."
     )
@@ -214,6 +257,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--member", type=int, metavar="K", help="fly member K of the campaign alone (reproduces it bit for bit)")
     parser.add_argument("--workers", type=int, metavar="N", help="fly a campaign's chunks on a local Dask cluster of N worker processes")
     parser.add_argument("--scheduler", metavar="ADDRESS", help="fly a campaign's chunks on the Dask cluster at ADDRESS (tcp://host:8786)")
+    add_options(parser)
     parser.add_argument("--version", action="version", version=f"adcs-verify {adcs.__version__}")
     args = parser.parse_args(argv)  # usage errors exit 2
     log = lambda msg: print(msg, file=sys.stderr, flush=True)
@@ -250,6 +294,9 @@ def _verify(args, log) -> int:
                 check_output_file(args.report, "--report")
         except OutputDirError as err:
             problems.append(str(err))
+    if not problems:
+        planned = [(name, p.scenario.spacecraft.name, p.members) for name, p in zip(_run_dir_names(plans), plans)]
+        gate, problems = Gate.prepare(args, planned, log)
     if problems:
         for message in problems:
             print(f"adcs-verify: error: {message}", file=sys.stderr)
@@ -267,25 +314,29 @@ def _verify(args, log) -> int:
 
         engine = DaskEngine(scheduler=args.scheduler, workers=args.workers, log=log)
     try:
-        runs = execute(plans, args.out, args.report, log, engine)
+        runs = execute(plans, args.out, args.report, log, engine, use_cache=not args.no_cache)
     finally:
         if engine is not None:
             engine.close()
+    gate.compare(runs)
     print(markdown_matrix(runs) if args.format == "markdown" else matrix_text(runs, colour=_colour(sys.stdout)))
-    if args.out is not None or args.report is not None:
-        document = results_document(adcs.__version__, runs)
+    if gate.report(args.format == "markdown"):
+        print("\n" + gate.report(args.format == "markdown"))
+    document = results_document(adcs.__version__, runs) | gate.document()
     if args.out is not None:
         write_bytes(args.out / "results.json", dumps(document).encode())
-        write_bytes(args.out / "junit.xml", junit_document(runs))
-        write_bytes(args.out / "results.md", markdown_matrix(runs).encode() + b"\n")
+        write_bytes(args.out / "junit.xml", junit_document(runs, gate.regressed()))
+        markdown = "\n\n".join(filter(None, [markdown_matrix(runs), gate.report(markdown=True)]))
+        write_bytes(args.out / "results.md", markdown.encode() + b"\n")
         log(f"wrote {args.out}/results.json, junit.xml and results.md")
     if args.report is not None:
         from verify.report.html import html_report
 
         write_bytes(args.report, html_report(document, {run["name"]: run["figures"] for run in runs}))
         log(f"wrote {args.report}")
+    gate.finish(runs, document, adcs.__version__, log)
     all_pass = all(r.passed for run in runs for r in run["results"]) and all(run["results"] for run in runs)
-    return EXIT_PASS if all_pass else EXIT_NOT_ALL_PASS
+    return EXIT_PASS if all_pass and not gate.regressed() else EXIT_NOT_ALL_PASS
 
 
 def _colour(stream) -> bool:

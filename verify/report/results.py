@@ -10,9 +10,12 @@ are added, never renamed).
                              "members": [{"member", "verdict", "value", "margin", "margin_normalised", "note"}]}],
            "findings": {...} (verify.report.findings),
            "controller_design": text or null,
-           "parameters": [{"path", "value", "assumption", "comment", "line"}] (with --out or --report),
+           "parameters": [{"path", "value", "assumption", "comment", "line"}],
            "member": K or null (--member K), "signals_members": [member numbers signals.npz holds],
-           "member_parameters": [{"member", "values": {dispersed parameter path: value}}]}]}
+           "member_parameters": [{"member", "values": {dispersed parameter path: value}}],
+           "git": {"commit", "dirty"} of the scenario's repository, or null (verify.provenance),
+           "cache": {"hit", "stored_utc" (of a hit)} (verify.result_cache)}],
+ "baseline": {"file", "tolerances", "summary", "requirements": [...]} (with --baseline: verify.gates.baseline)}
 A campaign's requirement (members > 1) adds "monte_carlo": {"members", "passed", "pass_fraction",
 "ci95": [lo, hi], "worst_member", "worst_margin", "percentiles", "unit", "errors", "untested"
 [, "criterion"]} (verify.campaign.monte_carlo_summary).
@@ -71,6 +74,8 @@ def results_document(version: str, runs: list[dict]) -> dict:
                 "member": r.get("member"),
                 "signals_members": r.get("signals_members", [0]),
                 "member_parameters": r.get("member_parameters", []),
+                "git": r.get("git"),
+                "cache": r.get("cache"),
             }
             for r in runs
         ],

@@ -1,0 +1,153 @@
+"""The baseline gate (--baseline): bad baselines are bad input before anything flies; a margin
+that shrinks beyond its tolerance fails the gate although the requirement passes."""
+
+import json
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+import verify.cli
+from verify.cli import main
+
+SLEW = "canx45_slew90.yaml"
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def slower_design(s):
+    """A PD designed for 31.7 s instead of 30 s: AC.16's margin shrinks from 19 s to 14 s (26 %)."""
+    s["flight_software"]["controller"]["settling_time_s"] = 31.7
+
+
+@pytest.fixture(scope="module")
+def baseline(tmp_path_factory):
+    path = tmp_path_factory.mktemp("baseline") / "baseline.json"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("ADCS_VERIFY_RESULT_CACHE", "off")
+        assert main([str(ROOT / "scenarios" / SLEW), "--baseline", str(path), "--update-baseline"]) == 0
+    return path
+
+
+@pytest.fixture
+def no_flight(monkeypatch):
+    def refuse(*args, **kwargs):
+        raise AssertionError("flew")
+
+    monkeypatch.setattr(verify.cli, "run_scenario", refuse)
+
+
+def test_update_baseline_writes_the_margins_deliberately(baseline):
+    document = json.loads(baseline.read_text())
+    assert document["format"] == "adcs-verify baseline 1"
+    (run,) = document["runs"]
+    assert run["name"] == "canx45_slew90" and run["spacecraft"] == "CanX-4&5" and run["members"] == 1
+    assert run["requirements"] == [{"id": "AC.16", "verdict": "pass", "value": 31.0, "limit": 50.0, "unit": "s", "margin": 19.0}]
+
+
+def test_missing_baseline_is_bad_input_before_anything_flies(root, tmp_path, capsys, no_flight):
+    out = tmp_path / "out"
+    assert main([str(root / "scenarios" / SLEW), "--baseline", str(tmp_path / "none.json"), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{tmp_path / 'none.json'}: no such baseline; fly with --update-baseline" in err and "Traceback" not in err
+    assert list(out.iterdir()) == []
+
+
+@pytest.mark.parametrize("text, message", [
+    ('{"runs": [\n  {"name": "canx45_slew90",}]}', ":2:28: <syntax>: Expecting property name"),
+    ('{"runs": [{"name": "canx45_slew90", "spacecraft": "CanX-4&5"}]}', ": runs[0].requirements: Field required"),
+    ('{"format": "something else", "runs": []}', ": format: 'something else' is not 'adcs-verify baseline 1'"),
+    ('[]', ": <document>: Input should be a valid dictionary"),
+])
+def test_malformed_baseline_is_bad_input(root, tmp_path, capsys, no_flight, text, message):
+    bad = tmp_path / "baseline.json"
+    bad.write_text(text)
+    assert main([str(root / "scenarios" / SLEW), "--baseline", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert f"adcs-verify: error: {bad}{message}" in err and len(err.strip().splitlines()) == 1
+
+
+def test_baseline_of_other_scenarios_is_bad_input(root, baseline, tmp_path, capsys, no_flight):
+    document = json.loads(baseline.read_text())
+    document["runs"][0]["name"] = "brite_observe"
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(document))
+    assert main([str(root / "scenarios" / SLEW), "--baseline", str(other)]) == 2
+    assert "has no run 'canx45_slew90' (it has 'brite_observe'): a baseline of other scenarios" in capsys.readouterr().err
+
+    document["runs"][0] |= {"name": "canx45_slew90", "spacecraft": "BRITE-Toronto"}
+    other.write_text(json.dumps(document))
+    assert main([str(root / "scenarios" / SLEW), "--baseline", str(other)]) == 2
+    assert "is of spacecraft 'BRITE-Toronto', this scenario flies 'CanX-4&5'" in capsys.readouterr().err
+
+    document["runs"][0] |= {"spacecraft": "CanX-4&5"}
+    other.write_text(json.dumps(document))
+    assert main([str(root / "scenarios" / SLEW), "--baseline", str(other), "--members", "2"]) == 2
+    assert "was flown with 1 members, this run flies 2" in capsys.readouterr().err
+
+
+def test_update_baseline_needs_the_file_and_tolerances_need_a_comparison(root, tmp_path, capsys, no_flight):
+    assert main([str(root / "scenarios" / SLEW), "--update-baseline"]) == 2
+    assert "--update-baseline: needs --baseline FILE.json" in capsys.readouterr().err
+    tolerances = tmp_path / "tol.yaml"
+    tolerances.write_text("requirements: {default: {rel: 0.1}}\n")
+    assert main([str(root / "scenarios" / SLEW), "--tolerances", str(tolerances)]) == 2
+    assert "only used when comparing with --baseline" in capsys.readouterr().err
+
+
+def test_malformed_tolerances_are_bad_input_with_file_line_and_field(root, baseline, tmp_path, capsys, no_flight):
+    tolerances = tmp_path / "tol.yaml"
+    tolerances.write_text("requirements:\n  AC.16: {abs: -1}\n")
+    assert main([str(root / "scenarios" / SLEW), "--baseline", str(baseline), "--tolerances", str(tolerances)]) == 2
+    assert f"{tolerances}:2:" in capsys.readouterr().err
+
+
+def test_a_planted_regression_fails_the_gate_though_the_requirement_passes(scenario_variant, baseline, tmp_path, capsys):
+    path = scenario_variant(SLEW, edit_scenario=slower_design)
+    out = tmp_path / "out"
+    assert main([str(path), "--baseline", str(baseline), "--out", str(out), "--tap", str(tmp_path / "r.tap")]) == 1
+    captured = capsys.readouterr()
+    assert "PASS 36 s <= 50 (+14)" in captured.out
+    assert "baseline" in captured.out and "regressed  +19 -> +14 s" in captured.out
+    assert "canx45_slew90 AC.16 regressed: margin +19 -> +14 s (shrank 5, allowed 0.95)" in captured.err
+    results = json.loads((out / "results.json").read_text())
+    assert results["runs"][0]["requirements"][0]["verdict"] == "pass"
+    gate = results["baseline"]
+    assert gate["summary"]["regressed"] == 1 and gate["file"] == str(baseline)
+    assert gate["requirements"][0] | {"allowed_shrink": None} == {
+        "run": "canx45_slew90", "id": "AC.16", "status": "regressed", "unit": "s", "value": 36.0, "baseline_value": 31.0,
+        "margin": 14.0, "baseline_margin": 19.0, "allowed_shrink": None}
+    assert gate["requirements"][0]["allowed_shrink"] == pytest.approx(0.05 * 19.0)
+    failure = ET.parse(out / "junit.xml").getroot().find("testsuite/testcase/failure")
+    assert failure is not None and failure.get("type") == "regressed"
+    assert "| canx45_slew90 | AC.16 | regressed |" in (out / "results.md").read_text()
+    assert "not ok 1 - canx45_slew90 AC.16: PASS" in (tmp_path / "r.tap").read_text()
+
+
+def test_the_same_change_within_its_tolerance_passes(scenario_variant, baseline, tmp_path, capsys):
+    path = scenario_variant(SLEW, edit_scenario=slower_design)
+    tolerances = tmp_path / "tol.yaml"
+    tolerances.write_text("requirements:\n  default: {rel: 0.01}\n  AC.16: {abs: 1.0, rel: 0.25}   # s; 1 + 0.25 * 19 = 5.75 s\n")
+    out = tmp_path / "out"
+    assert main([str(path), "--baseline", str(baseline), "--tolerances", str(tolerances), "--out", str(out)]) == 0
+    change = json.loads((out / "results.json").read_text())["baseline"]["requirements"][0]
+    assert change["status"] == "unchanged" and change["allowed_shrink"] == pytest.approx(5.75)
+    assert "regressed" not in capsys.readouterr().err
+
+
+def test_improvements_and_new_and_removed_requirements_are_listed(root, baseline, tmp_path, capsys):
+    document = json.loads(baseline.read_text())
+    ac16 = document["runs"][0]["requirements"][0]
+    document["runs"][0]["requirements"] = [ac16 | {"margin": 10.0, "value": 40.0}, ac16 | {"id": "AC.99"}]
+    older = tmp_path / "older.json"
+    older.write_text(json.dumps(document))
+    assert main([str(root / "scenarios" / SLEW), "--baseline", str(older)]) == 0
+    out = capsys.readouterr().out
+    assert "0 regressed, 1 improved, 0 unchanged, 0 new, 1 removed" in out
+    assert "AC.16        improved  +10 -> +19 s" in out and "AC.99        removed   +19 -> - s" in out
+
+
+def test_a_previous_results_json_is_a_baseline(root, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main([str(root / "scenarios" / SLEW), "--out", str(out)]) == 0
+    assert main([str(root / "scenarios" / SLEW), "--baseline", str(out / "results.json")]) == 0
+    assert "0 regressed, 0 improved, 1 unchanged, 0 new, 0 removed" in capsys.readouterr().out
