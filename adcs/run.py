@@ -50,26 +50,31 @@ def stage_channels(record: FlightRecord) -> dict[str, Channel]:
     return channels
 
 
-def mode_events(t_s, modes) -> list[Event]:
-    """A ``mode_<name>`` event at each switch of the mode schedule inside the run (adcs.fsw.modes);
-    the first row counts as a switch unless it sets the mode in force before it (active) at t = 0."""
+def mode_events(t_end: float, modes) -> list[Event]:
+    """A ``mode_<name>`` event at each switch of the mode schedule inside the run (adcs.fsw.modes)
+    ending at ``t_end``; the first row counts as a switch unless it sets the mode in force
+    before it (active) at t = 0."""
     events, previous = [], MODE_ACTIVE
     for time_s, code in zip(modes.times, modes.modes):
-        if 0.0 <= time_s <= t_s[-1] and int(code) != previous:
+        if 0.0 <= time_s <= t_end and int(code) != previous:
             events.append(Event(f"mode_{MODE_NAMES[int(code)]}", float(time_s)))
         previous = int(code)
     return events
 
 
-def record_to_signals(built: BuiltScenario, record: FlightRecord, provenance: dict) -> Signals:
-    """Name the stages' arrays, add the derived error signals and the events."""
+def record_channels(built: BuiltScenario, record: FlightRecord, timeline, t_s: np.ndarray) -> dict[str, Channel]:
+    """Every channel of a record whose samples are at ``t_s`` (the run's grid, or the rows of
+    one segment of it, adcs.stream): the stages' arrays named, the derived error signals, and
+    the environment's channels from ``timeline`` (the same samples; None without an orbit).
+    Each sample's values depend on that sample alone, so a segment's channels are the rows of
+    the whole run's."""
     inp, truth = built.inputs, record.truth
     # h_b = I_b omega_b + sum_i J_i Omega_i a_i (adcs.dynamics)
     h_b = np.einsum("nij,ntj->nti", inp.plant.inertia_b, truth.omega_b) + np.einsum(
         "nw,ntw,nwi->nti", inp.plant.rotor_inertia, truth.wheel_speed, inp.plant.wheel_axes_b
     )
     h_i = np.einsum("ntji,ntj->nti", quat_to_matrix(truth.q_bi), h_b)
-    env = built.environment
+    env = timeline
     ch = stage_channels(record)
     # the true error: the true attitude against the target (the controller's own view, from its
     # estimate, is the recorded q_bt; they differ by the determination error)
@@ -96,29 +101,45 @@ def record_to_signals(built: BuiltScenario, record: FlightRecord, provenance: di
         ch[f"pointing_error_{name}"] = Channel(
             pointing_error(q_bt, axis), "rad", "-", f"angle between body axis {name} {axis.tolist()} and its target (true attitude)"
         )
+    if inp.targets.law in (LAW_THRUST_ORIGINAL, LAW_THRUST_MODIFIED):
+        ch["thrust_cmd_i"] = Channel(thrust_in_force(t_s, inp.targets.times, inp.targets.thrust_i), "1", "inertial (TEME)",
+                                     "commanded thrust direction in force (NaN before the first); the thruster axis is body +X")
+    return ch
+
+
+def run_events(built: BuiltScenario, t_end: float, eclipse_windows) -> list[Event]:
+    """The events of a run ending at ``t_end``, in time order: they come from the schedules
+    (targets, firings, modes, observations), not from the flight, and from the eclipse windows
+    [(start_s, end_s), ...] of its environment (adcs.environment.shadow.eclipse_windows)."""
+    inp = built.inputs
     thrust = built.guidance.thrust
     kinds = None if thrust is None else ["target_change" if kind == 0 else "target_adjustment" for kind in thrust.row_kind]
     # one set of target events when every member has the same targets, else each member's own
     q_ti, q0 = inp.targets.q_ti, inp.x0[:, 3:7]
     shared_targets = bool(np.all(q_ti == q_ti[:1]) and np.all(q0 == q0[:1]))
+    end = np.array([t_end])  # target_change_events reads only the run's last sample time
     events = []
     for b in range(1 if shared_targets else q_ti.shape[0]):
-        events += target_change_events(built.t_s, inp.targets.times, q_ti[b], q0[b], built.body_axes_b, kinds,
+        events += target_change_events(end, inp.targets.times, q_ti[b], q0[b], built.body_axes_b, kinds,
                                        None if shared_targets else b)
     firings = built.guidance.firings
-    events += [Event("thruster_firing", float(t)) for t in firings.times_s if 0.0 <= t <= built.t_s[-1]]
-    if inp.targets.law in (LAW_THRUST_ORIGINAL, LAW_THRUST_MODIFIED):
-        ch["thrust_cmd_i"] = Channel(thrust_in_force(built.t_s, inp.targets.times, inp.targets.thrust_i), "1", "inertial (TEME)",
-                                     "commanded thrust direction in force (NaN before the first); the thruster axis is body +X")
-    events += mode_events(built.t_s, inp.modes)
+    events += [Event("thruster_firing", float(t)) for t in firings.times_s if 0.0 <= t <= t_end]
+    events += mode_events(t_end, inp.modes)
     for start, duration in built.observations:
         events += [Event(kind, float(t)) for kind, t in (("observation_start", start), ("observation_end", start + duration))
-                   if t <= built.t_s[-1]]
-    if env is not None:
-        for start, end in env.eclipse_windows():
-            events += [Event("eclipse_entry", float(start)), Event("eclipse_exit", float(end))]
+                   if t <= t_end]
+    for start, stop in eclipse_windows:
+        events += [Event("eclipse_entry", float(start)), Event("eclipse_exit", float(stop))]
     events.sort(key=lambda e: e.time_s)
-    return Signals(t_s=built.t_s, channels=ch, events=events, provenance=provenance)
+    return events
+
+
+def record_to_signals(built: BuiltScenario, record: FlightRecord, provenance: dict) -> Signals:
+    """Name the stages' arrays, add the derived error signals and the events."""
+    t_s, env = built.t_s, built.environment
+    windows = [] if env is None else env.eclipse_windows()
+    return Signals(t_s=t_s, channels=record_channels(built, record, env, t_s), events=run_events(built, float(t_s[-1]), windows),
+                   provenance=provenance)
 
 
 def preview_signals(built: BuiltScenario) -> Signals:
@@ -126,7 +147,7 @@ def preview_signals(built: BuiltScenario) -> Signals:
     each, zero) with its unit, and every event (they come from the schedules, not the flight).
     What requirements are checked against before anything flies."""
     inp = built.inputs
-    record = allocate_record(inp.n_members, 0, inp.n_wheels, inp.active_stages())
+    record = allocate_record(inp.n_members, 1, inp.n_wheels, inp.active_stages())
     record.truth.q_bi[..., 3] = record.target.q_ti[..., 3] = record.control.q_bt[..., 3] = 1.0  # unit quaternions
     return record_to_signals(built, record, {})
 

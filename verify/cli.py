@@ -30,7 +30,7 @@ from adcs.config.build import BuiltScenario, build
 from adcs.config.loader import ConfigError, FieldError, load_yaml, locate, validate
 from adcs.config.scenario_schema import Scenario
 from adcs.run import preview_signals, run_scenario
-from verify import preflight, result_cache
+from verify import preflight, result_cache, streamed
 from verify.campaign import Draws, draws_of
 from verify.evaluate import evaluate_batch
 from verify.gates.gate import Gate, add_options
@@ -127,6 +127,13 @@ def execute(plans: list[Plan], out: Path | None, report: Path | None, log, engin
     cache_root = result_cache.cache_root() if use_cache else None
     compile_note = not kernel_is_cached("simulation._fly_members")
     for plan, dir_name in zip(plans, _run_dir_names(plans)):
+        sim = plan.scenario.simulation
+        if sim.stream is not None:  # a long run, streamed to OUT/<run>/stream/ and evaluated from there
+            log(f"flying {plan.path} ({sim.duration_s:g} s simulated, step {sim.step_s:g} s, streamed) ...")
+            started = time.perf_counter()
+            runs.append(streamed.execute_streamed(plan, dir_name, out, log))
+            log(f"  done in {time.perf_counter() - started:.2f} s wall (flown and evaluated)")
+            continue
         key = result_cache.run_key(plan.path, plan.scenario, seed=plan.seed, members=plan.members, member=plan.member)
         built = plan.built
         run = {
@@ -286,6 +293,8 @@ def _verify(args, log) -> int:
             plans.append(prepare(path, args.seed, args.members, args.member))
         except ConfigError as err:
             problems += [problem.one_line() for problem in err.problems]
+    if not problems:
+        problems += [p for plan, name in zip(plans, _run_dir_names(plans)) for p in streamed.check(plan, name, args.out)]
     if not problems:
         try:
             if args.out is not None:

@@ -34,57 +34,86 @@ def criterion_of(req: Requirement) -> tuple[float, float] | None:
 def evaluate(req: Requirement, signals: Signals, *, member: int = 0) -> Verdict:
     """The verdict of ``req`` on batch member ``member`` of ``signals``."""
     spec = METRICS[req.metric.type]
-    unit = req.limit.unit
-
-    def verdict(kind, value_si=None, note="", evidence=None, lower_bound=False, limit=None):
-        """kind "measured" is compared with the limit; a lower bound can only fail."""
-        limit = req.limit.value if limit is None else limit
-        value = None if value_si is None else from_si(value_si, unit)
-        margin = normalised = None
-        if kind == "measured":
-            kind, margin = compare(value, req.comparison, limit)
-            normalised = margin / abs(limit) if limit != 0 else None
-            if lower_bound:
-                kind = FAIL
-        return Verdict(
-            id=req.id, text=req.text, verdict=kind, value=value, limit=limit, unit=unit, margin=margin,
-            comparison=req.comparison, signal=req.signal, note=note, evidence=evidence or {}, member=member,
-            margin_normalised=normalised, metric=req.metric.type, statement=statement(req),
-        )
-
     if req.signal not in signals:
-        return verdict(ERROR, note=f"signal {req.signal!r} was not recorded (available: {', '.join(sorted(signals.channels))})")
+        return make_verdict(req, member, ERROR, note=f"signal {req.signal!r} was not recorded (available: {', '.join(sorted(signals.channels))})")
     for state in ("q_bi", "omega_b"):
         if state in signals and not np.all(np.isfinite(signals[state][min(member, signals[state].shape[0] - 1)])):
-            return verdict(ERROR, note=f"the run diverged or crashed: {state} has non-finite samples")
+            return make_verdict(req, member, ERROR, note=diverged_note(state))
     channel = signals.channels[req.signal]
     raw = np.asarray(channel.values[min(member, channel.values.shape[0] - 1)], dtype=float)
     if np.any(np.isinf(raw)):
-        return verdict(ERROR, note=f"signal {req.signal!r} has infinite samples")
-    x = _select(req, raw, spec.magnitude)
+        return make_verdict(req, member, ERROR, note=f"signal {req.signal!r} has infinite samples")
+    x = select(req, raw, spec.magnitude)
     try:
         limit_si, limit = _limit(req, signals, member)
         mask = scope_mask(req.scope, signals, member)
         segments, cut = _segments(req, signals, member, x, mask, limit_si)
     except WindowError as err:
-        return verdict(ERROR, note=str(err))
-    expected = {"signal": channel.unit, "s": "s", "1": "1"}[spec.unit]
-    if si_unit(unit) != expected:
-        return verdict(ERROR, note=f"limit unit {unit!r} does not measure {req.metric.type} of {req.signal} ({expected})")
-    gaps = int(np.sum(np.isnan(x[mask]) if x.ndim == 1 else np.isnan(x[mask]).any(axis=1)))
-    scope_note = "" if not gaps else f"{gaps} sample(s) of the window are gaps (no reading) and were left out"
-
+        return make_verdict(req, member, ERROR, note=str(err))
+    problem = unit_problem(req, channel.unit)
+    if problem:
+        return make_verdict(req, member, ERROR, note=problem)
     measures = [spec.compute(req.metric, seg) for seg in segments]
     bound = getattr(req.metric, "bound", None) or getattr(req.metric, "band", None)
     evidence = {"scope": intervals(signals.t_s, mask), "segments": [intervals(signals.t_s, s.mask) for s in segments],
                 "level": spec.level, "metric_unit": spec.unit, "limit_si": limit_si, "series_si": x,
                 "signal_unit": channel.unit, "bound_unit": None if bound is None else bound.unit,
                 "triggers": [] if req.trigger is None else [e.time_s for e in signals.events_for(member) if e.kind == req.trigger.upon]}
+    verdict = judge(req, member, measures, [_t(s) for s in segments], cut, gap_count(x, mask), evidence, limit)
+    worst_time = verdict.evidence.get("worst_time_s")
+    if worst_time is not None and x.ndim == 1:
+        verdict.evidence["worst_value_si"] = float(x[sample_at(signals.t_s, worst_time)])
+    return verdict
+
+
+def make_verdict(req: Requirement, member: int, kind: str, value_si=None, note="", evidence=None, lower_bound=False,
+                 limit=None) -> Verdict:
+    """A Verdict of ``req``: kind "measured" is compared with the limit; a lower bound can only fail."""
+    unit = req.limit.unit
+    limit = req.limit.value if limit is None else limit
+    value = None if value_si is None else from_si(value_si, unit)
+    margin = normalised = None
+    if kind == "measured":
+        kind, margin = compare(value, req.comparison, limit)
+        normalised = margin / abs(limit) if limit != 0 else None
+        if lower_bound:
+            kind = FAIL
+    return Verdict(
+        id=req.id, text=req.text, verdict=kind, value=value, limit=limit, unit=unit, margin=margin,
+        comparison=req.comparison, signal=req.signal, note=note, evidence=evidence or {}, member=member,
+        margin_normalised=normalised, metric=req.metric.type, statement=statement(req),
+    )
+
+
+def diverged_note(state: str) -> str:
+    return f"the run diverged or crashed: {state} has non-finite samples"
+
+
+def unit_problem(req: Requirement, signal_unit: str) -> str:
+    """Why the limit's unit cannot measure the metric of the signal ("" when it can)."""
+    expected = {"signal": signal_unit, "s": "s", "1": "1"}[METRICS[req.metric.type].unit]
+    if si_unit(req.limit.unit) != expected:
+        return f"limit unit {req.limit.unit!r} does not measure {req.metric.type} of {req.signal} ({expected})"
+    return ""
+
+
+def gap_count(x: np.ndarray, mask: np.ndarray) -> int:
+    """Samples of the window that are gaps (NaN, any component)."""
+    return int(np.sum(np.isnan(x[mask]) if x.ndim == 1 else np.isnan(x[mask]).any(axis=1)))
+
+
+def judge(req: Requirement, member: int, measures: list[Measure], starts: list[str], cut: str, gaps: int,
+          evidence: dict, limit: float) -> Verdict:
+    """The verdict from the metric's measures on each segment (``starts``: each segment's first
+    time, for the note): always over segments, the worst robustness is the margin; a run
+    that judged none is untested. ``evidence`` is completed with the worst segment's."""
+    scope_note = "" if not gaps else f"{gaps} sample(s) of the window are gaps (no reading) and were left out"
     judged = [(i, m) for i, m in enumerate(measures) if m.value is not None]
-    if not segments or not judged:
+    if not measures or not judged:
         reason = cut or (measures[0].reason if measures else _no_segment_reason(req))
         evidence["overlays"] = _merged([m.overlays for m in measures])
-        return verdict(UNTESTED, note=reason, evidence=evidence, limit=limit)
+        return make_verdict(req, member, UNTESTED, note=reason, evidence=evidence, limit=limit)
+    unit = req.limit.unit
     # always over segments: the worst robustness (a lower bound counts as failing)
     scored = [(compare(from_si(m.value, unit), req.comparison, limit)[1] - (np.inf if m.lower_bound else 0.0), i, m)
               for i, m in judged]
@@ -93,22 +122,21 @@ def evaluate(req: Requirement, signals: Signals, *, member: int = 0) -> Verdict:
         "worst_segment": worst_i, "worst_time_s": worst.worst_time_s, "overlays": _merged([m.overlays for m in measures]),
         "per_event": [p for m in measures for p in m.per_event],
     }
-    if worst.worst_time_s is not None and x.ndim == 1:
-        evidence["worst_value_si"] = float(x[sample_at(signals.t_s, worst.worst_time_s)])
     notes = list(worst.notes)
-    if len(segments) > 1:
-        notes.insert(0, f"worst of {len(judged)} {_segment_word(req)} (at t = {_t(segments[worst_i])} s)")
-    if len(judged) < len(segments):
-        notes.append(f"{len(segments) - len(judged)} of {len(segments)} {_segment_word(req)} could not be judged "
+    if len(measures) > 1:
+        notes.insert(0, f"worst of {len(judged)} {_segment_word(req)} (at t = {starts[worst_i]} s)")
+    if len(judged) < len(measures):
+        notes.append(f"{len(measures) - len(judged)} of {len(measures)} {_segment_word(req)} could not be judged "
                      f"({next(m.reason for m in measures if m.value is None)})")
     if cut:
         notes.append(cut)
     if scope_note:
         notes.append(scope_note)
-    return verdict("measured", worst.value, note="; ".join(notes), evidence=evidence, lower_bound=worst.lower_bound, limit=limit)
+    return make_verdict(req, member, "measured", worst.value, note="; ".join(notes), evidence=evidence,
+                        lower_bound=worst.lower_bound, limit=limit)
 
 
-def _select(req: Requirement, raw: np.ndarray, magnitude: bool) -> np.ndarray:
+def select(req: Requirement, raw: np.ndarray, magnitude: bool) -> np.ndarray:
     """The values a metric sees: one component, or for vectors the norm (reduce: norm) or the
     largest |component| (max_abs); |x| for a scalar. Metrics of change keep the components."""
     if raw.ndim > 2:

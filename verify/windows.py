@@ -79,24 +79,46 @@ def scope_mask(scope, signals: Signals, member: int) -> np.ndarray:
     return mask
 
 
-def orbit_period_s(signals: Signals) -> float:
-    """Keplerian period 2 pi sqrt(a^3 / mu) of the run's mean osculating semi-major axis, from
-    vis-viva 1/a = 2/r - v^2/mu at every sample (the mean removes J2's short-period terms);
+_MU_M3_S2 = WGS72_MU_KM3_S2 * 1e9
+
+
+def inverse_semi_major_axis(r_i: np.ndarray, v_i: np.ndarray) -> np.ndarray:
+    """Vis-viva 1/a = 2/r - v^2/mu (1/m) at each sample of positions and velocities (T, 3);
     mu of WGS-72, SGP4's own constant."""
+    r = np.linalg.norm(r_i, axis=-1)
+    v = np.linalg.norm(v_i, axis=-1)
+    return 2.0 / r - v * v / _MU_M3_S2
+
+
+def period_of_inverse_a(mean_inverse_a: float) -> float:
+    """Keplerian period 2 pi sqrt(a^3 / mu) of the semi-major axis a = 1 / mean_inverse_a."""
+    a = 1.0 / mean_inverse_a
+    return float(2.0 * np.pi * np.sqrt(a**3 / _MU_M3_S2))
+
+
+def orbit_period_s(signals: Signals) -> float:
+    """Keplerian period of the run's mean osculating semi-major axis, from vis-viva at every
+    sample (the mean removes J2's short-period terms)."""
     if "r_i" not in signals:
         raise WindowError("an orbit period needs the orbit (r_i, v_i), recorded only with an environment")
-    mu = WGS72_MU_KM3_S2 * 1e9
-    r = np.linalg.norm(signals["r_i"][0], axis=-1)
-    v = np.linalg.norm(signals["v_i"][0], axis=-1)
-    a = 1.0 / np.mean(2.0 / r - v * v / mu)
-    return float(2.0 * np.pi * np.sqrt(a**3 / mu))
+    return period_of_inverse_a(np.mean(inverse_semi_major_axis(signals["r_i"][0], signals["v_i"][0])))
+
+
+def orbit_spans(t_first: float, t_last: float, period: float) -> list[tuple[float, float]]:
+    """[(t0 + k P, t0 + (k + 1) P)] of each complete orbit of a run from t_first to t_last, k = 0, 1, ..."""
+    n = int(np.floor((t_last - t_first) / period + _EPS))
+    return [(t_first + k * period, t_first + (k + 1) * period) for k in range(n)]
+
+
+def span_mask(t_s: np.ndarray, start: float, end: float) -> np.ndarray:
+    """Samples of the half-open span [start, end) (sample times within _EPS)."""
+    return (t_s >= start - _EPS) & (t_s < end - _EPS)
 
 
 def orbit_masks(signals: Signals) -> list[np.ndarray]:
     """One mask per complete orbit of the run, [t0 + k P, t0 + (k + 1) P), k = 0, 1, ..."""
-    t, period = signals.t_s, orbit_period_s(signals)
-    n = int(np.floor((t[-1] - t[0]) / period + _EPS))
-    return [(t >= t[0] + k * period - _EPS) & (t < t[0] + (k + 1) * period - _EPS) for k in range(n)]
+    t = signals.t_s
+    return [span_mask(t, a, b) for a, b in orbit_spans(float(t[0]), float(t[-1]), orbit_period_s(signals))]
 
 
 def _longest_pair(events: list[Event], start: str, end: str, t_end: float) -> float | None:

@@ -31,7 +31,9 @@ from adcs.dynamics import RigidBodyWheels, plant_from_config
 from adcs.environment.disturbances import no_disturbances
 from adcs.environment.magfield import IGRF_VALID_FROM, IGRF_VALID_TO
 from adcs.environment.orbit import satrec_epoch
-from adcs.environment.precompute import EnvironmentTimeline, precompute_environment, run_start, satrec_from_config
+from adcs.environment.precompute import (
+    EnvironmentTimeline, check_altitude, precompute_environment, run_start, satrec_from_config,
+)
 from adcs.environment.stage import ExternalTorque, environment_arrays, external_torque_from_config
 from adcs.fsw.control import controller_from_config
 from adcs.fsw.design import ControllerDesign
@@ -45,6 +47,7 @@ from adcs.sensors.magnetometer import magnetometer_from_config
 from adcs.sensors.star_tracker import star_tracker_from_config
 from adcs.sensors.sun_sensors import albedo_from_config, sun_sensors_from_config
 from adcs.noise import member_keys
+from adcs.segments import first_segment_rows
 from adcs.simulation import FlightInputs, Timing
 
 
@@ -71,10 +74,11 @@ class BuiltScenario:
         return np.arange(timing.n_frames + 1) * timing.frame_s
 
 
-def _environment(config: EnvironmentConfig, t_s: np.ndarray) -> EnvironmentTimeline:
-    """The precomputed environment, with every problem of the orbit reported at its key: the
-    element set's validity window (max_days_from_epoch), IGRF-14's years, sgp4's errors and the
-    lowest altitude the models hold at (adcs.environment.precompute)."""
+def _environment(config: EnvironmentConfig, t_s: np.ndarray, rows: int) -> EnvironmentTimeline:
+    """The precomputed environment of the first ``rows`` samples of the run's grid t_s (all of
+    them unless streamed, adcs.segments), with every problem of the orbit over the whole run
+    reported at its key: the element set's validity window (max_days_from_epoch), IGRF-14's
+    years, sgp4's errors and the lowest altitude the models hold at (adcs.environment.precompute)."""
     orbit_cfg = config.orbit
     source = ("environment", "orbit", next(k for k in ("tle", "tle_name", "elements") if getattr(orbit_cfg, k) is not None))
     when = ("environment", "orbit", "start_utc") if orbit_cfg.start_utc is not None else source
@@ -102,7 +106,9 @@ def _environment(config: EnvironmentConfig, t_s: np.ndarray) -> EnvironmentTimel
             f"({IGRF_VALID_FROM.date()} to {IGRF_VALID_TO.date()})",
         )
     try:
-        return precompute_environment(config, t_s)
+        if rows < t_s.size:
+            check_altitude(orbit_cfg, float(t_s[-1]))
+        return precompute_environment(config, t_s[:rows], field_t_s=0.5 * float(t_s[-1]))
     except ValueError as exc:
         raise FieldError(source, str(exc)) from None
 
@@ -110,16 +116,17 @@ def _environment(config: EnvironmentConfig, t_s: np.ndarray) -> EnvironmentTimel
 _ENVIRONMENTS: dict = {}  # the last precomputed environment of this process (campaign chunks share it)
 
 
-def _shared_environment(scenario: Scenario, t_s: np.ndarray):
-    """(timeline, arrays, albedo cells) of the scenario's orbit on ``t_s``; computed once per
-    process for the same environment, albedo settings and time grid (the chunks and members of
-    a campaign fly one environment)."""
+def _shared_environment(scenario: Scenario, t_s: np.ndarray, rows: int):
+    """(timeline, arrays, albedo cells) of the scenario's orbit on the first ``rows`` samples of
+    ``t_s`` (all but for a streamed run: its first segment's); computed once per process for the
+    same environment, albedo settings and time grid (the chunks and members of a campaign fly
+    one environment)."""
     sun = scenario.spacecraft.sensors.sun_sensors
     key = (None if scenario.environment is None else scenario.environment.model_dump_json(),
-           None if sun is None else sun.albedo.model_dump_json(), t_s.size, float(t_s[-1]))
+           None if sun is None else sun.albedo.model_dump_json(), t_s.size, float(t_s[-1]), rows)
     if key not in _ENVIRONMENTS:
-        timeline = None if scenario.environment is None else _environment(scenario.environment, t_s)
-        env = environment_arrays(timeline, t_s.size)
+        timeline = None if scenario.environment is None else _environment(scenario.environment, t_s, rows)
+        env = environment_arrays(timeline, rows)
         albedo = albedo_from_config(sun, env.r_i_m, env.sun_i, env.sun_distance_m)
         _ENVIRONMENTS.clear()  # one kept: memory stays that of one run's environment
         _ENVIRONMENTS[key] = (timeline, env, albedo)
@@ -133,6 +140,7 @@ class _Shared:
 
     timing: Timing
     t_s: np.ndarray
+    rows: int  # environment rows precomputed (a streamed run: its first segment's; adcs.segments)
     one: RigidBodyWheels  # the nominal plant, for the designs
     bias_momentum_b: np.ndarray
     timeline: EnvironmentTimeline | None
@@ -153,10 +161,11 @@ def _shared(scenario: Scenario) -> _Shared:
         n_sub=int(round(period / scenario.simulation.step_s)),
     )
     t_s = np.arange(timing.n_frames + 1) * period
-    timeline, env, albedo = _shared_environment(scenario, t_s)
+    rows = t_s.size if scenario.simulation.stream is None else first_segment_rows(timing, scenario.simulation.stream)
+    timeline, env, albedo = _shared_environment(scenario, t_s, rows)
     disturbances = (no_disturbances(one.inertia_b) if scenario.environment is None
                     else disturbance_params_from_config(scenario.environment.disturbances, one.inertia_b))
-    return _Shared(timing, t_s, one, (one.rotor_inertia * bias_speed) @ one.wheel_axes_b, timeline, env, albedo, disturbances)
+    return _Shared(timing, t_s, rows, one, (one.rotor_inertia * bias_speed) @ one.wheel_axes_b, timeline, env, albedo, disturbances)
 
 
 def _guidance_inputs(scenario: Scenario):
@@ -178,7 +187,7 @@ def _member_inputs(scenario: Scenario, ctx: _Shared, scenario_dir: Path, keys: n
     sensors = craft.sensors
     if guidance is None:
         guidance = target_law_from_config(fsw.target_law, scenario.targets, x0[3:7], n, member_keys=keys,
-                                          duration_s=float(ctx.t_s[-1]), t_s=ctx.t_s, r_i_m=env.r_i_m, v_i_m_s=env.v_i_m_s)
+                                          duration_s=float(ctx.t_s[-1]), t_s=ctx.t_s[:ctx.rows], r_i_m=env.r_i_m, v_i_m_s=env.v_i_m_s)
     external = external_torque_from_config(scenario.external_torque, n)
     if guidance.firings.times_s.size:  # the thruster firings' jolts join the scheduled torque
         external = ExternalTorque(*add_firings(external.times, external.torque_b, guidance.firings))
@@ -219,6 +228,8 @@ def build(
     and the flight software is designed on its spacecraft (a controller is designed once, on
     the nominal inertia, and flies every member's); every member's own parameters take its
     rows. Member m's rows equal its build alone (``members=[its scenario]``, batch of one).
+    A streamed scenario (``simulation.stream``) gets the environment and albedo of its first
+    segment only; adcs.segments precomputes each segment's own.
     ``member_ids``: the members' numbers, for their noise keys, when not first_member, first_member + 1, ...
     (falsification flies every candidate with one member's noise).
     """
@@ -294,7 +305,7 @@ def _generated_together(nominal: Scenario, members: list[Scenario], ctx: _Shared
         return None
     try:
         return target_law_from_config(law, nominal.targets, nominal.initial.attitude.as_quaternion(), keys.size, member_keys=keys,
-                                      duration_s=float(ctx.t_s[-1]), t_s=ctx.t_s, r_i_m=ctx.env.r_i_m, v_i_m_s=ctx.env.v_i_m_s,
+                                      duration_s=float(ctx.t_s[-1]), t_s=ctx.t_s[:ctx.rows], r_i_m=ctx.env.r_i_m, v_i_m_s=ctx.env.v_i_m_s,
                                       member_laws=laws)
     except ValueError:  # generators that differ in more than those settings
         return None

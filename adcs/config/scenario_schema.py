@@ -363,10 +363,19 @@ class ExternalTorqueRow(Strict):
     torque_mn_m: Vec3
 
 
+class StreamSpec(Strict):
+    """A long run streamed to disk segment by segment (adcs.stream): memory bounded by one
+    segment, a checkpoint at each segment's end, requirements evaluated from the files."""
+
+    segment_s: float = Field(86400.0, gt=0, description="simulated time per segment (file and checkpoint); "
+                             "a whole number of control periods")
+
+
 class SimulationSpec(Strict):
     duration_s: float = Field(gt=0)
     step_s: float = Field(0.1, gt=0, description="RK4 substep; must divide the control period")
     seed: int = Field(0, ge=0, le=2**63 - 1)
+    stream: StreamSpec | None = Field(None, description="stream the run to disk in segments (needs --out)")
 
 
 class RequirementRef(Strict):
@@ -460,18 +469,33 @@ class Scenario(Strict):
                 ("simulation", "duration_s"), f"duration_s={duration:g} is shorter than one control period ({period:g} s)"
             )
         n_samples = duration / period + 1.0  # a float: an absurd duration must not overflow an int
+        stream = self.simulation.stream
+        if stream is not None:
+            segments = stream.segment_s / period
+            if segments < 1.0 - 1e-9 or abs(segments - round(segments)) > 1e-9 * segments:
+                raise FieldError(("simulation", "stream", "segment_s"), f"segment_s={stream.segment_s:g} must be a whole "
+                                 f"number (>= 1) of flight_software.control_period_s={period:g}")
+            if self.flight_software.target_law is not None:
+                raise FieldError(("simulation", "stream"), f"a streamed run needs the targets as a quaternion schedule "
+                                 f"('targets'): the {self.flight_software.target_law.type} law's target-change events "
+                                 "are computed from the whole run's orbit")
+            n_samples = min(n_samples, round(segments) + 1.0)  # memory holds one segment at a time
         n_wheels = len(self.spacecraft.wheels)
         sun = self.spacecraft.sensors.sun_sensors
         albedo_bytes = 32.0 * sun.albedo.max_cells if sun is not None and sun.albedo.enabled else 0.0
         need = estimate_run_bytes(1, n_samples, n_wheels, self.optional_stages(), albedo_bytes)
         budget = memory_budget_bytes()
         if need > budget:
+            over = (f"an estimated {human_bytes(need)} of memory, over the {human_bytes(budget)} budget (environment "
+                    "variable ADCS_VERIFY_MEMORY_GIB)")
+            if stream is not None:
+                raise FieldError(("simulation", "stream", "segment_s"), f"segment_s={stream.segment_s:g} at a {period:g} s "
+                                 f"control period records {n_samples:.3g} samples a segment, {over}; shorten the segments")
             raise FieldError(
                 ("simulation", "duration_s"),
-                f"duration_s={duration:g} at a {period:g} s control period records "
-                f"{n_samples:.3g} samples, an estimated {human_bytes(need)} of memory, over the "
-                f"{human_bytes(budget)} budget (environment variable ADCS_VERIFY_MEMORY_GIB); shorten "
-                "the run or lengthen the control period",
+                f"duration_s={duration:g} at a {period:g} s control period records {n_samples:.3g} samples, {over}; "
+                "shorten the run, lengthen the control period, or stream it to disk in segments "
+                "(simulation.stream: {segment_s: 86400})",
             )
         return self
 

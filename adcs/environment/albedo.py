@@ -99,8 +99,8 @@ def albedo_cells(r_i_m, sun_i, sun_distance_m, cell_deg: float = 5.0, reflectivi
     block = max(1, _CHUNK_ELEMENTS // n.shape[0])
     for a in range(0, n_t, block):
         z = slice(a, min(a + block, n_t))
-        n_dot_r = r[z] @ n.T  # (B, C)
-        n_dot_s = s[z] @ n.T
+        n_dot_r = _rows_dot(r[z], n)  # (B, C)
+        n_dot_s = _rows_dot(s[z], n)
         tt, cc = np.nonzero((n_dot_r > EARTH_RADIUS_M) & (n_dot_s > 0.0))
         if tt.size == 0:
             continue
@@ -117,6 +117,14 @@ def albedo_cells(r_i_m, sun_i, sun_distance_m, cell_deg: float = 5.0, reflectivi
         e_out[a + tt, rank] = e
         u_out[a + tt, rank] = (EARTH_RADIUS_M * n[cc] - r[z][tt]) / np.sqrt(d2)[:, None]
     return AlbedoCells(u_out, e_out, total)
+
+
+def _rows_dot(a, n):
+    """a @ n.T (samples x cells) summed term by term, a_0 n_0 + a_1 n_1 + a_2 n_2: elementwise, so
+    each sample's products are bit for bit alike wherever it falls in a block. A BLAS product
+    rounds a row by its position in the kernel's blocks (1 ulp), and a run precomputed in
+    segments (adcs.segments) would then differ from one precomputed whole."""
+    return a[:, 0:1] * n[:, 0] + a[:, 1:2] * n[:, 1] + a[:, 2:3] * n[:, 2]
 
 
 def no_albedo(n_samples: int, max_cells: int = 1) -> AlbedoCells:

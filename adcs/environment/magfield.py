@@ -38,6 +38,11 @@ __all__ = ["IGRF_VALID_FROM", "IGRF_VALID_TO", "igrf_ecef_t", "igrf_teme_t", "sp
 IGRF_VALID_FROM = datetime(1900, 1, 1)
 IGRF_VALID_TO = datetime(2030, 1, 1)
 CHUNK_POINTS = 20_000  # points per ppigrf call: ~200 MB of its working arrays, ~15 ms overhead
+#: each ppigrf call is padded (repeating its last point) to a multiple of this many points: its
+#: sum over the coefficients is a BLAS product whose last rows, past the kernel's unrolled
+#: blocks, round differently (1e-20 T); padded, every point is summed alike wherever it falls,
+#: so a segment's field is bit for bit the whole run's (adcs.segments)
+PAD_POINTS = 64
 _POLE_GUARD_DEG = 1e-7  # B_phi divides by sin(colatitude): keep points off the exact pole
 
 
@@ -69,12 +74,14 @@ def igrf_ecef_t(r_e_m, date: datetime) -> np.ndarray:
     b_r, b_theta, b_phi = (np.empty(radius_m.shape) for _ in range(3))
     for i in range(0, radius_m.size, CHUNK_POINTS):
         part = slice(i, i + CHUNK_POINTS)
+        n = radius_m[part].size
+        pad = lambda a: np.pad(a[part], (0, -n % PAD_POINTS), mode="edge")  # noqa: E731
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", FutureWarning)  # pandas deprecation chatter inside ppigrf
-            chunk = ppigrf.igrf_gc(radius_m[part] / 1e3, colat_deg[part], lon_deg[part], date)
+            chunk = ppigrf.igrf_gc(pad(radius_m) / 1e3, pad(colat_deg), pad(lon_deg), date)
         # ppigrf prepends a time axis of length 1 (one date): shapes (1, n) -> (n,)
         for out, b in zip((b_r, b_theta, b_phi), chunk):
-            out[part] = np.asarray(b, dtype=np.float64).reshape(-1)
+            out[part] = np.asarray(b, dtype=np.float64).reshape(-1)[:n]
     return spherical_to_ecef(b_r, b_theta, b_phi, np.radians(colat_deg), lon) * 1e-9
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from . import atmosphere, frames, magfield, orbit, shadow, sun
 from .tle_catalog import load_tle
 
-__all__ = ["EnvironmentTimeline", "MIN_ALTITUDE_M", "precompute_environment", "satrec_from_config", "run_start"]
+__all__ = ["EnvironmentTimeline", "MIN_ALTITUDE_M", "check_altitude", "precompute_environment", "satrec_from_config", "run_start"]
 
 #: Lowest height the environment models hold at: below the Karman line a body re-enters within
 #: hours, the free-molecular aerodynamic torque and SGP4's drag theory no longer apply.
@@ -85,12 +85,34 @@ def run_start(orbit_cfg, sat) -> datetime:
     return orbit_cfg.start_utc if orbit_cfg.start_utc is not None else orbit.satrec_epoch(sat)
 
 
-def precompute_environment(config, t_s) -> EnvironmentTimeline:
+def _check_floor(t, alt) -> None:
+    low = int(np.argmin(alt))
+    if alt[low] < MIN_ALTITUDE_M:
+        raise ValueError(f"the orbit is {alt[low] / 1e3:.1f} km above the ellipsoid at t = {t[low]:g} s; the "
+                         f"environment models need at least {MIN_ALTITUDE_M / 1e3:g} km")
+
+
+def check_altitude(orbit_cfg, t_end_s: float, step_s: float = 60.0) -> None:
+    """Propagate the orbit over [0, t_end_s] on a ``step_s`` grid and raise ValueError (as
+    :func:`precompute_environment`) if it fails or dips below MIN_ALTITUDE_M: the check of a
+    run whose environment is precomputed segment by segment (adcs.segments), made before it
+    flies. The height changes by less than 1 km in 60 s, far from the 100 km floor's margin."""
+    sat = satrec_from_config(orbit_cfg)
+    t = np.append(np.arange(0.0, t_end_s, step_s), t_end_s)
+    jd, fr = frames.julian_dates(run_start(orbit_cfg, sat), t)
+    r_i, _ = orbit.propagate(sat, jd, fr)
+    _check_floor(t, frames.ecef_to_geodetic(frames.teme_to_ecef(r_i, jd, fr))[2])
+
+
+def precompute_environment(config, t_s, *, field_t_s: float | None = None) -> EnvironmentTimeline:
     """Build the :class:`EnvironmentTimeline` of an EnvironmentConfig on the grid t_s (s from start).
 
     t_s must be 1-D, finite and strictly increasing (the simulator's control-frame grid, 1 s).
-    Raises ValueError when the orbit cannot be propagated (sgp4's error) or dips below
-    MIN_ALTITUDE_M.
+    The field's coefficients are taken at one date, ``field_t_s`` after the start (default the
+    grid's midpoint): a run precomputed in segments (adcs.segments) passes its whole run's
+    midpoint, and since every other model is evaluated sample by sample, each segment's rows
+    are then bit for bit those of the whole run's grid. Raises ValueError when the orbit cannot
+    be propagated (sgp4's error) or dips below MIN_ALTITUDE_M.
     """
     t = np.asarray(t_s, dtype=np.float64)
     if t.ndim != 1 or t.size == 0:
@@ -110,13 +132,10 @@ def precompute_environment(config, t_s) -> EnvironmentTimeline:
     r_e = frames.teme_to_ecef(r_i, jd, fr)  # UT1 ~ UTC
     lat, lon, alt = frames.ecef_to_geodetic(r_e)
     timings["frames"] = time.perf_counter() - tic
-    low = int(np.argmin(alt))
-    if alt[low] < MIN_ALTITUDE_M:
-        raise ValueError(f"the orbit is {alt[low] / 1e3:.1f} km above the ellipsoid at t = {t[low]:g} s; the "
-                         f"environment models need at least {MIN_ALTITUDE_M / 1e3:g} km")
+    _check_floor(t, alt)
 
     tic = time.perf_counter()
-    field_date = epoch + timedelta(seconds=0.5 * (t[0] + t[-1]))
+    field_date = epoch + timedelta(seconds=0.5 * (t[0] + t[-1]) if field_t_s is None else float(field_t_s))
     b_i = frames.ecef_to_teme(magfield.igrf_ecef_t(r_e, field_date), jd, fr)
     timings["field"] = time.perf_counter() - tic
 

@@ -333,9 +333,10 @@ def true_error_into(x_est, omega_true, q_true, beta_true, q_tmp, out):
 
 
 @njit(cache=True)
-def estimate_into(params, b, k, period_s, x_truth, beta_true, z, ref_i, valid, tau_cmd_prev, wheel_speed_prev, work,
+def estimate_into(params, b, k, row, period_s, x_truth, beta_true, z, ref_i, valid, tau_cmd_prev, wheel_speed_prev, work,
                   lag_belief, u_steps, q_bi_est, omega_b_est, record):
-    """Frame k of member b's estimator: writes q_bi_est, omega_b_est and the record's channels.
+    """Frame k of member b's estimator: writes q_bi_est, omega_b_est and the record's channels at
+    row ``row`` (k less the first frame of the record, adcs.simulation.fly_segment).
 
     z (4, 4): each sensor's measurement at t_k in SENSOR order (directions unit), ref_i (4, 3)
     the on-board inertial references (field direction, sun), valid (4,) booleans; tau_cmd_prev
@@ -350,8 +351,8 @@ def estimate_into(params, b, k, period_s, x_truth, beta_true, z, ref_i, valid, t
             omega_b_est[i] = x_truth[i]
         for i in range(4):
             q_bi_est[i] = x_truth[3 + i]
-        record.q_bi_est[b, k] = q_bi_est
-        record.omega_b_est[b, k] = omega_b_est
+        record.q_bi_est[b, row] = q_bi_est
+        record.omega_b_est[b, row] = omega_b_est
         return
     pattern = _pattern(params, valid)
     if k == 0:
@@ -376,7 +377,7 @@ def estimate_into(params, b, k, period_s, x_truth, beta_true, z, ref_i, valid, t
                     P[i, j] = params.p0[b, i, j]
                     P[j, i] = params.p0[b, j, i]
     sm = params.sigma_meas[b, params.condition_of_pattern[pattern]]
-    innovation = record.innovation[b, k]
+    innovation = record.innovation[b, row]
     if params.update == 0:  # UPDATE_MONOLITHIC: stack every valid block at the prior
         quat_to_matrix_into(x[3:7], C)
         m = 0
@@ -402,20 +403,20 @@ def estimate_into(params, b, k, period_s, x_truth, beta_true, z, ref_i, valid, t
                 kalman_update_into(x, P, r, H, R_diag, 3, S, PHt, K, IKH, tmp, q_tmp)
     for i in range(3):
         omega_b_est[i] = x[i]
-        record.gyro_bias_est[b, k, i] = x[7 + i]
+        record.gyro_bias_est[b, row, i] = x[7 + i]
     for i in range(4):
         q_bi_est[i] = x[3 + i]
     for i in range(N_ERROR):
-        record.covariance_diag[b, k, i] = P[i, i]
-    record.q_bi_est[b, k] = q_bi_est
-    record.omega_b_est[b, k] = omega_b_est
-    record.sensors_used[b, k] = pattern
+        record.covariance_diag[b, row, i] = P[i, i]
+    record.q_bi_est[b, row] = q_bi_est
+    record.omega_b_est[b, row] = omega_b_est
+    record.sensors_used[b, row] = pattern
     # truth comparison (recorded only; the filter never reads it)
     e = r[0:N_ERROR]
     angle = true_error_into(x, x_truth[0:3], x_truth[3:7], beta_true, q_tmp, e)
-    record.determination_error[b, k] = angle
+    record.determination_error[b, row] = angle
     for i in range(3):
-        record.determination_error_b[b, k, i] = e[3 + i]
+        record.determination_error_b[b, row, i] = e[3 + i]
     n_states = N_ERROR if params.bias_on else 6
     for i in range(n_states):
         PHt[i, 0] = e[i]
@@ -425,9 +426,9 @@ def estimate_into(params, b, k, period_s, x_truth, beta_true, z, ref_i, valid, t
         acc = 0.0
         for i in range(n_states):
             acc += e[i] * PHt[i, 0]
-        record.nees[b, k] = acc
+        record.nees[b, row] = acc
     else:
-        record.nees[b, k] = np.nan
+        record.nees[b, row] = np.nan
 
 
 @njit(cache=True)

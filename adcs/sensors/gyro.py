@@ -207,9 +207,10 @@ GYRO_CHANNELS = (
 
 
 @njit(cache=True, error_model="numpy")
-def gyro_measure_into(params, b, k, t_s, key, omega_b, omega_b_dot, record):
+def gyro_measure_into(params, b, k, row, t_s, key, omega_b, omega_b_dot, record):
     """Member b's gyro reading at frame k (time t_s, noise key ``key``) from the true rate
-    omega_b (3,) and its time derivative omega_b_dot (3,) into record[b, k] (module docstring).
+    omega_b (3,) and its time derivative omega_b_dot (3,) into record[b, row] (module docstring;
+    ``row``: k less the first frame of the record, adcs.simulation.fly_segment).
     Not fitted: reading and bias 0, gyro_valid 0.
 
     One exit and no exception paths (error_model numpy): in this shape numba prunes the
@@ -218,7 +219,7 @@ def gyro_measure_into(params, b, k, t_s, key, omega_b, omega_b_dot, record):
     j = int(math.floor(t_s / params.on_off_hold_s[b]))
     delay = params.group_delay_s[b]
     for r in range(3):
-        record.omega_b_true[b, k, r] = omega_b[r]
+        record.omega_b_true[b, row, r] = omega_b[r]
         bias = 0.0  # a zero std skips its draw (a Box-Muller normal costs ~25 ns)
         reading = 0.0
         if on:
@@ -232,6 +233,6 @@ def gyro_measure_into(params, b, k, t_s, key, omega_b, omega_b_dot, record):
             lsb = params.lsb_rad_s[b, r]
             limit = params.range_rad_s[b, r]
             reading = min(max(lsb * math.floor(x / lsb + 0.5), -limit), limit)
-        record.omega_b_meas[b, k, r] = reading
-        record.gyro_bias_b[b, k, r] = bias
-    record.gyro_valid[b, k] = 1.0 if on else 0.0
+        record.omega_b_meas[b, row, r] = reading
+        record.gyro_bias_b[b, row, r] = bias
+    record.gyro_valid[b, row] = 1.0 if on else 0.0

@@ -200,22 +200,23 @@ MAGNETOMETER_CHANNELS = (
 
 
 @njit(cache=True, error_model="numpy")
-def magnetometer_measure_into(params, b, k, t_s, key, q_bi, b_i_t, record):
+def magnetometer_measure_into(params, b, k, row, t_s, key, q_bi, b_i_t, record):
     """Member b's reading at frame k (time t_s, noise key ``key``) for the true attitude q_bi (4,)
-    and the inertial field b_i_t (3,, tesla) into record[b, k] (module docstring).
+    and the inertial field b_i_t (3,, tesla) into record[b, row] (module docstring; ``row``: k less
+    the first frame of the record, adcs.simulation.fly_segment).
 
     Straight-line, then a final blanking of unread frames, and no exception paths (error_model
     numpy): in this shape numba prunes the reference counting of every array view taken here,
     which otherwise costs ~0.2 us a call (branches around array calls or early returns defeat it)."""
     c_bi = params.scratch_c_bi[b]
     v = params.scratch_v[b]
-    b_b = record.b_b_true[b, k]
+    b_b = record.b_b_true[b, row]
     quat_to_matrix_into(q_bi, c_bi)
     rotate_into(c_bi, b_i_t, b_b)
     period = params.availability_period_s[b]
     phase = t_s - period * math.floor(t_s / period)
     read = (params.enabled[b] != 0.0) & (phase < params.available_s[b])  # no short circuit (see above)
-    record.mag_valid[b, k] = 1.0 if read else 0.0
+    record.mag_valid[b, row] = 1.0 if read else 0.0
     rotate_into(params.c_sb[b], b_b, v[0])
     for r in range(3):
         v[0, r] += params.bias_t[b, r]
@@ -225,13 +226,13 @@ def magnetometer_measure_into(params, b, k, t_s, key, q_bi, b_i_t, record):
         if params.noise_std_counts[b, r] != 0.0:
             m += params.noise_std_counts[b, r] * normal(key, STREAM, 3 * k + r)
         m = math.floor(m + 0.5)
-        record.mag_counts[b, k, r] = m
+        record.mag_counts[b, row, r] = m
         v[0, r] = m / params.believed_gain_counts_per_t[b, r]  # G_bel^-1 M
     rotate_into(params.believed_misalignment_inv[b], v[0], v[1])
     for r in range(3):
         v[1, r] -= params.believed_bias_t[b, r]
-    rotate_into(params.c_bs[b], v[1], record.b_b_meas[b, k])
+    rotate_into(params.c_bs[b], v[1], record.b_b_meas[b, row])
     if not read:
         for r in range(3):
-            record.mag_counts[b, k, r] = 0.0
-            record.b_b_meas[b, k, r] = 0.0
+            record.mag_counts[b, row, r] = 0.0
+            record.b_b_meas[b, row, r] = 0.0

@@ -142,9 +142,10 @@ def _angle(u, v):
 
 
 @njit(cache=True, error_model="numpy")
-def star_tracker_measure_into(params, b, k, key, q_bi, r_i_m, sun_i, record):
+def star_tracker_measure_into(params, b, k, row, key, q_bi, r_i_m, sun_i, record):
     """Member b's star-tracker output at frame k (noise key ``key``) for the true attitude q_bi
-    (4,), the position r_i_m (3,, m) and the sun direction sun_i (3,) into record[b, k].
+    (4,), the position r_i_m (3,, m) and the sun direction sun_i (3,) into record[b, row]
+    (``row``: k less the first frame of the record, adcs.simulation.fly_segment).
 
     Straight-line, then a final blanking of excluded frames, and no exception paths
     (error_model numpy): in this shape numba prunes the reference counting of every array view
@@ -153,7 +154,7 @@ def star_tracker_measure_into(params, b, k, key, q_bi, r_i_m, sun_i, record):
     c_bi = params.scratch_c_bi[b]
     v = params.scratch_v[b]
     dq = params.scratch_q[b]
-    out = record.q_bi_meas[b, k]
+    out = record.q_bi_meas[b, row]
     boresight = params.boresight_b[b]
     quat_to_matrix_into(q_bi, c_bi)
     rotate_into(c_bi, sun_i, v[1])  # sun in body axes
@@ -166,7 +167,7 @@ def star_tracker_measure_into(params, b, k, key, q_bi, r_i_m, sun_i, record):
     earth_clear = _angle(boresight, v[1]) >= earth_radius + params.earth_exclusion_rad[b]
     no_sun = sun_i[0] * sun_i[0] + sun_i[1] * sun_i[1] + sun_i[2] * sun_i[2] == 0.0
     usable = (params.enabled[b] != 0.0) & (sun_clear | no_sun) & (earth_clear | (r == 0.0))  # no short circuit
-    record.st_valid[b, k] = 1.0 if usable else 0.0
+    record.st_valid[b, row] = 1.0 if usable else 0.0
     for i in range(3):
         v[0, i] = params.noise_std_rad[b, i] * normal(key, STREAM, 3 * k + i)  # theta
     angle = math.sqrt(v[0, 0] * v[0, 0] + v[0, 1] * v[0, 1] + v[0, 2] * v[0, 2])
@@ -179,8 +180,8 @@ def star_tracker_measure_into(params, b, k, key, q_bi, r_i_m, sun_i, record):
         for i in range(4):
             out[i] = -out[i]
     error_quaternion_into(out, q_bi, dq)  # q_meas (x) q_bi^-1, eta >= 0
-    record.st_error[b, k] = 2.0 * math.atan2(math.sqrt(dq[0] * dq[0] + dq[1] * dq[1] + dq[2] * dq[2]), dq[3])
+    record.st_error[b, row] = 2.0 * math.atan2(math.sqrt(dq[0] * dq[0] + dq[1] * dq[1] + dq[2] * dq[2]), dq[3])
     if not usable:
         for i in range(4):
             out[i] = 0.0
-        record.st_error[b, k] = 0.0
+        record.st_error[b, row] = 0.0

@@ -268,9 +268,10 @@ def fss_measure(params, b, f, s0, s1, s2, noise_x_px, noise_y_px):
 
 
 @njit(cache=True)
-def sun_sensors_measure_into(params, b, k, key, q_bi, sun_i, sun_distance_m, sunlit_fraction, albedo_u_i,
+def sun_sensors_measure_into(params, b, k, row, key, q_bi, sun_i, sun_distance_m, sunlit_fraction, albedo_u_i,
                              albedo_e_w_m2, record):
-    """Read the six CSS, select and read one FSS, for member b at frame k; writes record.<field>[b, k].
+    """Read the six CSS, select and read one FSS, for member b at frame k; writes record.<field>[b, row]
+    (``row``: k less the first frame of the record, adcs.simulation.fly_segment).
 
     q_bi (4,) true attitude, sun_i (3,) geocentric sun unit vector (inertial), sun_distance_m and
     sunlit_fraction scalars, albedo_u_i (M, 3) / albedo_e_w_m2 (M,) the frame's albedo cells
@@ -293,9 +294,9 @@ def sun_sensors_measure_into(params, b, k, key, q_bi, sun_i, sun_distance_m, sun
         return  # no sun (free space, no environment): the record stays zero, i.e. invalid
     inv = 1.0 / math.sqrt(norm2)
     s0, s1, s2 = s0 * inv, s1 * inv, s2 * inv
-    record.sun_b_true[b, k, 0] = s0
-    record.sun_b_true[b, k, 1] = s1
-    record.sun_b_true[b, k, 2] = s2
+    record.sun_b_true[b, row, 0] = s0
+    record.sun_b_true[b, row, 1] = s1
+    record.sun_b_true[b, row, 2] = s2
 
     e_sun = SOLAR_IRRADIANCE_W_M2 * sunlit_fraction * (AU_M / sun_distance_m) ** 2
     first = k * DRAWS_PER_FRAME
@@ -320,11 +321,11 @@ def sun_sensors_measure_into(params, b, k, key, q_bi, sun_i, sun_distance_m, sun
         counts = params.css_gain[b, f] * flux
         if params.css_noise_counts > 0.0:
             counts += params.css_noise_counts * normal(key, STREAM, first + f)
-        record.css_counts[b, k, f] = counts
+        record.css_counts[b, row, f] = counts
         if counts > selected_counts:
             selected, selected_counts = f, counts
-    record.fss_face[b, k] = selected
-    record.css_selection_correct[b, k] = 1.0 if selected == true_face else 0.0
+    record.fss_face[b, row] = selected
+    record.css_selection_correct[b, row] = 1.0 if selected == true_face else 0.0
 
     nx, ny = 0.0, 0.0
     if params.centroid_noise_px > 0.0:
@@ -333,7 +334,7 @@ def sun_sensors_measure_into(params, b, k, key, q_bi, sun_i, sun_distance_m, sun
     valid, x, y, z = fss_measure(params, b, selected, s0, s1, s2, nx, ny)
     if sunlit_fraction < params.min_sunlit_fraction:
         valid, x, y, z = 0.0, 0.0, 0.0, 0.0
-    record.sun_meas_valid[b, k] = valid
-    record.sun_b_meas[b, k, 0] = x
-    record.sun_b_meas[b, k, 1] = y
-    record.sun_b_meas[b, k, 2] = z
+    record.sun_meas_valid[b, row] = valid
+    record.sun_b_meas[b, row, 0] = x
+    record.sun_b_meas[b, row, 1] = y
+    record.sun_b_meas[b, row, 2] = z

@@ -27,7 +27,7 @@ def _fly(cfg, keys, times_s, omega_b, omega_b_dot=None):
     record = allocate(GyroRecord, GYRO_CHANNELS, n, t, 3)
     for b in range(n):
         for k in range(t):
-            gyro_measure_into(params, b, k, float(times_s[k]), keys[b],
+            gyro_measure_into(params, b, k, k, float(times_s[k]), keys[b],
                               np.ascontiguousarray(omega_b[k]), np.ascontiguousarray(omega_b_dot[k]), record)
     return record
 

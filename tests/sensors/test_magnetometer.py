@@ -36,7 +36,7 @@ def _fly(cfg, keys, times_s, q_bi, b_i_t):
     record = allocate(MagnetometerRecord, MAGNETOMETER_CHANNELS, n, t, 3)
     for b in range(n):
         for k in range(t):
-            magnetometer_measure_into(params, b, k, float(times_s[k]), keys[b], np.ascontiguousarray(q_bi[k]),
+            magnetometer_measure_into(params, b, k, k, float(times_s[k]), keys[b], np.ascontiguousarray(q_bi[k]),
                                       np.ascontiguousarray(b_i_t[k]), record)
     return record
 

@@ -28,7 +28,7 @@ def _fly(cfg, keys, q_bi, r_i_m=(0.0, 0.0, 0.0), sun_i=(0.0, 0.0, 0.0)):
     record = allocate(StarTrackerRecord, STAR_TRACKER_CHANNELS, len(keys), t, 3)
     for b in range(len(keys)):
         for k in range(t):
-            star_tracker_measure_into(params, b, k, keys[b], np.ascontiguousarray(q_bi[k]),
+            star_tracker_measure_into(params, b, k, k, keys[b], np.ascontiguousarray(q_bi[k]),
                                       np.ascontiguousarray(r_i_m[k]), np.ascontiguousarray(sun_i[k]), record)
     return record
 

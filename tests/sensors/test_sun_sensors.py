@@ -37,7 +37,7 @@ def _measure(params, q_bi, sun_i, sunlit=None, albedo=None, key=7, member=0, n_m
     u, e = (NO_ALBEDO_U, NO_ALBEDO_E) if albedo is None else albedo
     rec = _record(n, n_members)
     for k in range(n):
-        ss.sun_sensors_measure_into(params, member, k, np.uint64(key), np.ascontiguousarray(q_bi[k]),
+        ss.sun_sensors_measure_into(params, member, k, k, np.uint64(key), np.ascontiguousarray(q_bi[k]),
                                     np.ascontiguousarray(sun_i[k]), AU, float(sunlit[k]), u, e, rec)
     return rec
 
@@ -94,7 +94,7 @@ def test_params_shapes_and_disabled():
     rec = _measure(off, IDENTITY, [1.0, 0.0, 0.0])
     assert all(not np.any(getattr(rec, f)) for f in rec._fields)  # writes nothing
     free = _record(1)  # free space: the environment arrays are zeros
-    ss.sun_sensors_measure_into(_params(), 0, 0, np.uint64(1), IDENTITY, np.zeros(3), 0.0, 0.0, NO_ALBEDO_U,
+    ss.sun_sensors_measure_into(_params(), 0, 0, 0, np.uint64(1), IDENTITY, np.zeros(3), 0.0, 0.0, NO_ALBEDO_U,
                                 NO_ALBEDO_E, free)
     assert all(not np.any(getattr(free, f)) for f in free._fields)
     assert ss.SunSensorRecord._fields == tuple(c.name for c in ss.SUN_SENSOR_CHANNELS)

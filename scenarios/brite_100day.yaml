@@ -1,0 +1,3070 @@
+# BRITE-Toronto's observing campaign over 100 days (reference section 10): one slew to a new
+# star field at the start of every orbit and a 15 min observation 25 min later, 1470 orbits,
+# streamed to disk a day at a time (simulation.stream; adcs.stream). Everything else is
+# scenarios/brite_observe.yaml: every model on, its ASSUMPTIONS stated there and repeated here.
+# Requirements: those a streamed run evaluates from its files (verify.streamed): AC.10,
+# AC.12 (per orbit) and DET-BRITE; AC.11 (stability over any 60 s of an observation) and AC.13
+# (settling after each target change) need the whole run in memory, see the scenario's
+# requirements list.
+name: brite_100day
+description: >
+  100 days (8,640,000 s, 1470 orbits) of BRITE-Toronto's orbit: at the start of each orbit a
+  slew to the next of three star fields in turn, 25 min later a 15 min observation; star
+  tracker, sun sensors, magnetometer, the cascaded EKF, PID control, magnetorquer dumping, all
+  disturbances. Streamed to disk one day a segment.
+
+spacecraft:
+  name: BRITE
+  mass_kg: 6.5          # ASSUMPTION: the source says "under 7 kg" for the GNB bus
+  # ASSUMPTION: the source gives no inertia. A 7 kg, 20 cm uniform cube has ~0.047 kg m^2 per
+  # axis (reference section 1); the diagonal is spread +-10 % and products of inertia of
+  # 1-3 % added for a non-uniform bus, so that no body axis is principal. Rotors included.
+  inertia_kg_m2:
+    - [0.0470, 0.0012, -0.0008]
+    - [0.0012, 0.0520, 0.0015]
+    - [-0.0008, 0.0015, 0.0430]
+  wheels:               # three orthogonal wheels (reference section 5)
+    - &wheel
+      axis_b: [1, 0, 0]
+      rotor_inertia_kg_m2: 5.16e-5      # reference section 5
+      # ASSUMPTION: the source gives no maximum torque or speed. 2 mN m and 6000 rpm
+      # (5.16e-5 kg m^2 x 628 rad/s = 32 mN m s) are typical of a 30 mN m s nanosatellite wheel.
+      max_torque_mn_m: 2.0
+      max_speed_rpm: 6000               # ASSUMPTION (above)
+      bias_speed_rad_s: 40.0            # BRITE biases its wheels at 30-50 rad/s (reference section 1)
+      # ASSUMPTION: the source gives the coast-down method, not B; 1e-7 N m s/rad gives a
+      # coast-down time constant J/B of 516 s.
+      viscous_damping_n_m_s: 1.0e-7
+    - {<<: *wheel, axis_b: [0, 1, 0]}
+    - {<<: *wheel, axis_b: [0, 0, 1]}
+  # Sensors of the GNB bus at their reference defaults (reference section 4; each figure the
+  # reference does not give is an ASSUMPTION stated in adcs/sensors/*.py). BRITE carries a star
+  # tracker (70 arcsec per axis; boresight +Z, sun and Earth exclusions: ASSUMPTIONS there),
+  # no gyros. The EKF below reads them; the dumping law reads the magnetometer and the
+  # wheel tachometers.
+  sensors:
+    magnetometer: {}
+    sun_sensors: {}
+    star_tracker: {}
+  # ASSUMPTION: 0.2 A m^2 per axis, typical of nanosatellite torque rods and coils; the
+  # reference says only that three orthogonal magnetorquers dump momentum.
+  magnetorquers: {max_dipole_a_m2: 0.2}
+
+
+body_axes:
+  # ASSUMPTION: the telescope looks along +X, perpendicular to the star tracker's +Z boresight
+  # (the reference gives neither).
+  telescope: [1, 0, 0]
+
+initial:
+  attitude: {quaternion: [0, 0, 0, 1]}
+  rate_deg_s: [0, 0, 0]
+  wheel_speed_rad_s: bias
+
+flight_software:
+  control_period_s: 1.0   # the GNB flight software runs at 1 Hz (reference section 2)
+  # The GNB EKF (reference section 8) on the magnetometer, sun sensors and star tracker,
+  # cascaded; without gyros the filter propagates the rate through the dynamics alone (no bias
+  # states). Its noise figures are the defaults of adcs/fsw/estimator.py (each an ASSUMPTION
+  # stated there). BRITE's filter leans on the star tracker and slow motion (reference 8).
+  estimator:
+    type: ekf
+    update: cascaded
+    estimate_gyro_bias: false
+  # ASSUMPTION: gain 0.002 1/s (the momentum error perpendicular to the field decays in about
+  # 8 min); the reference gives the dumping duty, not a gain.
+  magnetorquer_law: {type: dumping, gain_per_s: 0.002}
+  controller:
+    type: pid             # BRITE uses PID against constant disturbances (reference sections 1, 7)
+    # The reference: slow, settling ~120 s (section 1). ASSUMPTION: 5 % overshoot, as CanX-4&5.
+    settling_time_s: 120.0
+    overshoot_pct: 5.0
+    axis_spread: 0.05     # axes designed for Ts, 0.95 Ts, 0.90 Ts to avoid repeated poles
+
+# ASSUMPTION: the star fields (the reference names none): brite_observe's three attitudes
+# 50-70 deg apart, in turn, one per orbit of 5874 s (97.9 min), each held from its slew to the
+# next; 1471 rows, written out (the schedule language has no repeat).
+targets:
+  - {time_s: 300, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6174, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 12048, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 17922, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 23796, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 29670, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 35544, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 41418, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 47292, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 53166, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 59040, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 64914, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 70788, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 76662, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 82536, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 88410, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 94284, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 100158, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 106032, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 111906, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 117780, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 123654, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 129528, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 135402, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 141276, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 147150, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 153024, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 158898, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 164772, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 170646, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 176520, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 182394, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 188268, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 194142, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 200016, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 205890, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 211764, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 217638, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 223512, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 229386, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 235260, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 241134, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 247008, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 252882, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 258756, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 264630, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 270504, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 276378, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 282252, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 288126, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 294000, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 299874, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 305748, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 311622, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 317496, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 323370, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 329244, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 335118, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 340992, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 346866, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 352740, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 358614, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 364488, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 370362, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 376236, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 382110, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 387984, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 393858, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 399732, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 405606, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 411480, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 417354, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 423228, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 429102, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 434976, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 440850, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 446724, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 452598, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 458472, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 464346, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 470220, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 476094, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 481968, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 487842, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 493716, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 499590, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 505464, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 511338, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 517212, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 523086, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 528960, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 534834, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 540708, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 546582, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 552456, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 558330, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 564204, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 570078, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 575952, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 581826, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 587700, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 593574, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 599448, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 605322, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 611196, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 617070, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 622944, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 628818, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 634692, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 640566, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 646440, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 652314, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 658188, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 664062, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 669936, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 675810, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 681684, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 687558, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 693432, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 699306, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 705180, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 711054, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 716928, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 722802, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 728676, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 734550, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 740424, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 746298, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 752172, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 758046, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 763920, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 769794, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 775668, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 781542, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 787416, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 793290, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 799164, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 805038, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 810912, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 816786, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 822660, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 828534, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 834408, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 840282, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 846156, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 852030, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 857904, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 863778, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 869652, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 875526, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 881400, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 887274, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 893148, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 899022, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 904896, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 910770, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 916644, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 922518, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 928392, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 934266, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 940140, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 946014, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 951888, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 957762, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 963636, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 969510, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 975384, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 981258, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 987132, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 993006, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 998880, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1004754, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1010628, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1016502, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1022376, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1028250, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1034124, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1039998, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1045872, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1051746, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1057620, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1063494, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1069368, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1075242, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1081116, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1086990, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1092864, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1098738, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1104612, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1110486, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1116360, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1122234, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1128108, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1133982, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1139856, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1145730, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1151604, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1157478, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1163352, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1169226, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1175100, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1180974, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1186848, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1192722, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1198596, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1204470, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1210344, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1216218, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1222092, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1227966, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1233840, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1239714, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1245588, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1251462, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1257336, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1263210, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1269084, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1274958, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1280832, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1286706, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1292580, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1298454, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1304328, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1310202, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1316076, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1321950, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1327824, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1333698, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1339572, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1345446, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1351320, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1357194, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1363068, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1368942, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1374816, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1380690, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1386564, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1392438, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1398312, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1404186, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1410060, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1415934, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1421808, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1427682, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1433556, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1439430, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1445304, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1451178, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1457052, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1462926, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1468800, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1474674, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1480548, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1486422, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1492296, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1498170, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1504044, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1509918, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1515792, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1521666, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1527540, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1533414, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1539288, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1545162, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1551036, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1556910, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1562784, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1568658, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1574532, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1580406, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1586280, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1592154, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1598028, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1603902, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1609776, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1615650, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1621524, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1627398, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1633272, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1639146, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1645020, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1650894, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1656768, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1662642, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1668516, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1674390, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1680264, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1686138, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1692012, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1697886, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1703760, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1709634, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1715508, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1721382, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1727256, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1733130, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1739004, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1744878, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1750752, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1756626, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1762500, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1768374, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1774248, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1780122, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1785996, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1791870, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1797744, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1803618, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1809492, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1815366, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1821240, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1827114, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1832988, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1838862, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1844736, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1850610, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1856484, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1862358, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1868232, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1874106, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1879980, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1885854, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1891728, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1897602, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1903476, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1909350, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1915224, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1921098, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1926972, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1932846, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1938720, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1944594, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1950468, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1956342, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1962216, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1968090, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1973964, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1979838, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 1985712, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 1991586, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 1997460, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2003334, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2009208, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2015082, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2020956, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2026830, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2032704, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2038578, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2044452, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2050326, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2056200, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2062074, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2067948, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2073822, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2079696, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2085570, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2091444, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2097318, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2103192, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2109066, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2114940, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2120814, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2126688, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2132562, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2138436, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2144310, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2150184, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2156058, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2161932, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2167806, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2173680, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2179554, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2185428, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2191302, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2197176, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2203050, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2208924, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2214798, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2220672, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2226546, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2232420, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2238294, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2244168, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2250042, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2255916, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2261790, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2267664, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2273538, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2279412, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2285286, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2291160, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2297034, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2302908, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2308782, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2314656, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2320530, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2326404, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2332278, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2338152, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2344026, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2349900, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2355774, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2361648, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2367522, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2373396, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2379270, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2385144, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2391018, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2396892, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2402766, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2408640, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2414514, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2420388, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2426262, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2432136, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2438010, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2443884, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2449758, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2455632, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2461506, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2467380, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2473254, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2479128, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2485002, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2490876, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2496750, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2502624, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2508498, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2514372, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2520246, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2526120, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2531994, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2537868, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2543742, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2549616, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2555490, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2561364, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2567238, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2573112, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2578986, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2584860, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2590734, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2596608, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2602482, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2608356, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2614230, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2620104, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2625978, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2631852, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2637726, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2643600, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2649474, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2655348, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2661222, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2667096, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2672970, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2678844, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2684718, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2690592, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2696466, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2702340, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2708214, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2714088, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2719962, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2725836, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2731710, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2737584, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2743458, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2749332, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2755206, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2761080, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2766954, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2772828, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2778702, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2784576, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2790450, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2796324, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2802198, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2808072, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2813946, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2819820, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2825694, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2831568, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2837442, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2843316, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2849190, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2855064, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2860938, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2866812, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2872686, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2878560, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2884434, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2890308, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2896182, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2902056, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2907930, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2913804, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2919678, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2925552, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2931426, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2937300, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2943174, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2949048, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2954922, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2960796, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2966670, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2972544, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2978418, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 2984292, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 2990166, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 2996040, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3001914, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3007788, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3013662, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3019536, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3025410, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3031284, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3037158, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3043032, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3048906, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3054780, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3060654, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3066528, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3072402, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3078276, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3084150, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3090024, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3095898, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3101772, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3107646, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3113520, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3119394, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3125268, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3131142, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3137016, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3142890, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3148764, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3154638, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3160512, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3166386, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3172260, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3178134, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3184008, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3189882, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3195756, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3201630, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3207504, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3213378, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3219252, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3225126, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3231000, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3236874, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3242748, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3248622, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3254496, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3260370, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3266244, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3272118, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3277992, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3283866, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3289740, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3295614, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3301488, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3307362, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3313236, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3319110, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3324984, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3330858, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3336732, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3342606, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3348480, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3354354, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3360228, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3366102, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3371976, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3377850, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3383724, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3389598, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3395472, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3401346, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3407220, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3413094, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3418968, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3424842, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3430716, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3436590, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3442464, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3448338, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3454212, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3460086, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3465960, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3471834, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3477708, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3483582, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3489456, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3495330, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3501204, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3507078, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3512952, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3518826, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3524700, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3530574, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3536448, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3542322, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3548196, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3554070, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3559944, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3565818, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3571692, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3577566, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3583440, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3589314, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3595188, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3601062, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3606936, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3612810, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3618684, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3624558, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3630432, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3636306, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3642180, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3648054, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3653928, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3659802, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3665676, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3671550, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3677424, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3683298, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3689172, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3695046, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3700920, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3706794, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3712668, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3718542, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3724416, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3730290, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3736164, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3742038, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3747912, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3753786, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3759660, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3765534, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3771408, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3777282, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3783156, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3789030, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3794904, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3800778, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3806652, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3812526, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3818400, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3824274, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3830148, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3836022, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3841896, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3847770, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3853644, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3859518, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3865392, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3871266, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3877140, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3883014, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3888888, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3894762, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3900636, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3906510, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3912384, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3918258, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3924132, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3930006, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3935880, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3941754, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3947628, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3953502, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3959376, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3965250, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3971124, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3976998, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 3982872, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 3988746, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 3994620, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4000494, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4006368, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4012242, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4018116, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4023990, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4029864, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4035738, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4041612, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4047486, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4053360, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4059234, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4065108, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4070982, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4076856, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4082730, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4088604, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4094478, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4100352, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4106226, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4112100, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4117974, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4123848, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4129722, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4135596, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4141470, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4147344, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4153218, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4159092, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4164966, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4170840, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4176714, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4182588, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4188462, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4194336, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4200210, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4206084, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4211958, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4217832, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4223706, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4229580, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4235454, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4241328, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4247202, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4253076, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4258950, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4264824, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4270698, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4276572, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4282446, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4288320, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4294194, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4300068, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4305942, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4311816, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4317690, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4323564, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4329438, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4335312, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4341186, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4347060, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4352934, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4358808, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4364682, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4370556, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4376430, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4382304, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4388178, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4394052, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4399926, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4405800, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4411674, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4417548, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4423422, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4429296, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4435170, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4441044, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4446918, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4452792, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4458666, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4464540, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4470414, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4476288, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4482162, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4488036, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4493910, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4499784, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4505658, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4511532, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4517406, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4523280, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4529154, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4535028, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4540902, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4546776, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4552650, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4558524, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4564398, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4570272, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4576146, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4582020, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4587894, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4593768, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4599642, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4605516, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4611390, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4617264, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4623138, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4629012, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4634886, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4640760, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4646634, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4652508, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4658382, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4664256, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4670130, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4676004, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4681878, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4687752, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4693626, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4699500, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4705374, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4711248, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4717122, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4722996, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4728870, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4734744, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4740618, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4746492, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4752366, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4758240, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4764114, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4769988, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4775862, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4781736, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4787610, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4793484, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4799358, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4805232, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4811106, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4816980, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4822854, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4828728, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4834602, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4840476, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4846350, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4852224, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4858098, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4863972, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4869846, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4875720, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4881594, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4887468, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4893342, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4899216, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4905090, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4910964, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4916838, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4922712, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4928586, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4934460, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4940334, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4946208, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4952082, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4957956, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4963830, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4969704, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4975578, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4981452, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 4987326, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 4993200, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 4999074, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5004948, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5010822, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5016696, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5022570, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5028444, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5034318, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5040192, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5046066, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5051940, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5057814, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5063688, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5069562, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5075436, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5081310, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5087184, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5093058, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5098932, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5104806, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5110680, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5116554, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5122428, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5128302, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5134176, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5140050, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5145924, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5151798, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5157672, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5163546, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5169420, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5175294, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5181168, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5187042, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5192916, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5198790, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5204664, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5210538, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5216412, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5222286, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5228160, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5234034, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5239908, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5245782, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5251656, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5257530, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5263404, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5269278, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5275152, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5281026, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5286900, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5292774, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5298648, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5304522, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5310396, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5316270, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5322144, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5328018, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5333892, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5339766, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5345640, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5351514, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5357388, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5363262, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5369136, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5375010, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5380884, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5386758, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5392632, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5398506, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5404380, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5410254, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5416128, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5422002, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5427876, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5433750, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5439624, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5445498, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5451372, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5457246, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5463120, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5468994, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5474868, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5480742, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5486616, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5492490, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5498364, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5504238, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5510112, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5515986, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5521860, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5527734, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5533608, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5539482, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5545356, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5551230, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5557104, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5562978, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5568852, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5574726, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5580600, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5586474, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5592348, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5598222, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5604096, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5609970, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5615844, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5621718, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5627592, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5633466, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5639340, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5645214, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5651088, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5656962, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5662836, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5668710, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5674584, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5680458, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5686332, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5692206, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5698080, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5703954, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5709828, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5715702, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5721576, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5727450, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5733324, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5739198, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5745072, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5750946, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5756820, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5762694, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5768568, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5774442, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5780316, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5786190, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5792064, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5797938, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5803812, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5809686, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5815560, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5821434, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5827308, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5833182, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5839056, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5844930, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5850804, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5856678, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5862552, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5868426, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5874300, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5880174, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5886048, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5891922, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5897796, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5903670, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5909544, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5915418, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5921292, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5927166, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5933040, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5938914, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5944788, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5950662, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5956536, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5962410, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5968284, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5974158, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5980032, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 5985906, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 5991780, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 5997654, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6003528, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6009402, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6015276, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6021150, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6027024, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6032898, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6038772, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6044646, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6050520, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6056394, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6062268, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6068142, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6074016, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6079890, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6085764, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6091638, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6097512, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6103386, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6109260, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6115134, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6121008, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6126882, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6132756, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6138630, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6144504, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6150378, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6156252, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6162126, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6168000, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6173874, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6179748, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6185622, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6191496, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6197370, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6203244, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6209118, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6214992, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6220866, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6226740, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6232614, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6238488, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6244362, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6250236, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6256110, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6261984, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6267858, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6273732, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6279606, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6285480, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6291354, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6297228, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6303102, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6308976, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6314850, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6320724, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6326598, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6332472, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6338346, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6344220, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6350094, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6355968, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6361842, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6367716, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6373590, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6379464, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6385338, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6391212, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6397086, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6402960, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6408834, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6414708, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6420582, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6426456, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6432330, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6438204, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6444078, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6449952, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6455826, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6461700, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6467574, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6473448, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6479322, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6485196, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6491070, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6496944, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6502818, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6508692, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6514566, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6520440, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6526314, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6532188, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6538062, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6543936, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6549810, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6555684, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6561558, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6567432, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6573306, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6579180, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6585054, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6590928, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6596802, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6602676, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6608550, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6614424, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6620298, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6626172, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6632046, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6637920, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6643794, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6649668, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6655542, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6661416, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6667290, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6673164, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6679038, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6684912, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6690786, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6696660, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6702534, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6708408, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6714282, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6720156, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6726030, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6731904, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6737778, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6743652, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6749526, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6755400, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6761274, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6767148, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6773022, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6778896, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6784770, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6790644, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6796518, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6802392, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6808266, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6814140, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6820014, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6825888, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6831762, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6837636, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6843510, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6849384, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6855258, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6861132, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6867006, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6872880, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6878754, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6884628, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6890502, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6896376, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6902250, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6908124, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6913998, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6919872, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6925746, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6931620, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6937494, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6943368, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6949242, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6955116, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6960990, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6966864, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6972738, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6978612, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 6984486, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 6990360, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 6996234, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7002108, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7007982, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7013856, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7019730, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7025604, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7031478, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7037352, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7043226, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7049100, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7054974, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7060848, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7066722, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7072596, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7078470, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7084344, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7090218, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7096092, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7101966, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7107840, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7113714, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7119588, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7125462, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7131336, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7137210, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7143084, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7148958, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7154832, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7160706, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7166580, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7172454, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7178328, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7184202, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7190076, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7195950, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7201824, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7207698, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7213572, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7219446, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7225320, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7231194, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7237068, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7242942, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7248816, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7254690, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7260564, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7266438, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7272312, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7278186, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7284060, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7289934, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7295808, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7301682, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7307556, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7313430, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7319304, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7325178, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7331052, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7336926, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7342800, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7348674, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7354548, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7360422, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7366296, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7372170, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7378044, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7383918, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7389792, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7395666, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7401540, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7407414, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7413288, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7419162, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7425036, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7430910, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7436784, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7442658, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7448532, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7454406, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7460280, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7466154, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7472028, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7477902, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7483776, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7489650, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7495524, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7501398, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7507272, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7513146, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7519020, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7524894, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7530768, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7536642, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7542516, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7548390, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7554264, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7560138, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7566012, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7571886, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7577760, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7583634, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7589508, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7595382, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7601256, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7607130, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7613004, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7618878, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7624752, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7630626, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7636500, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7642374, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7648248, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7654122, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7659996, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7665870, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7671744, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7677618, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7683492, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7689366, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7695240, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7701114, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7706988, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7712862, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7718736, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7724610, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7730484, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7736358, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7742232, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7748106, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7753980, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7759854, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7765728, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7771602, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7777476, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7783350, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7789224, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7795098, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7800972, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7806846, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7812720, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7818594, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7824468, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7830342, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7836216, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7842090, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7847964, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7853838, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7859712, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7865586, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7871460, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7877334, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7883208, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7889082, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7894956, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7900830, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7906704, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7912578, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7918452, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7924326, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7930200, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7936074, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7941948, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7947822, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7953696, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7959570, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7965444, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7971318, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7977192, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 7983066, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 7988940, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 7994814, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8000688, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8006562, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8012436, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8018310, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8024184, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8030058, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8035932, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8041806, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8047680, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8053554, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8059428, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8065302, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8071176, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8077050, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8082924, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8088798, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8094672, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8100546, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8106420, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8112294, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8118168, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8124042, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8129916, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8135790, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8141664, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8147538, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8153412, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8159286, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8165160, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8171034, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8176908, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8182782, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8188656, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8194530, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8200404, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8206278, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8212152, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8218026, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8223900, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8229774, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8235648, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8241522, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8247396, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8253270, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8259144, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8265018, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8270892, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8276766, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8282640, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8288514, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8294388, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8300262, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8306136, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8312010, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8317884, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8323758, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8329632, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8335506, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8341380, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8347254, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8353128, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8359002, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8364876, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8370750, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8376624, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8382498, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8388372, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8394246, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8400120, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8405994, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8411868, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8417742, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8423616, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8429490, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8435364, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8441238, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8447112, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8452986, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8458860, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8464734, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8470608, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8476482, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8482356, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8488230, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8494104, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8499978, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8505852, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8511726, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8517600, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8523474, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8529348, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8535222, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8541096, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8546970, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8552844, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8558718, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8564592, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8570466, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8576340, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8582214, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8588088, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8593962, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8599836, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8605710, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8611584, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8617458, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+  - {time_s: 8623332, attitude: {axis: [1, 1, 0], angle_deg: 50}}
+  - {time_s: 8629206, attitude: {axis: [0, 1, 1], angle_deg: -40}}
+  - {time_s: 8635080, attitude: {axis: [0, 0, 1], angle_deg: 60}}
+
+# One 15 min observation per orbit (reference section 10), 25 min after each slew (ASSUMPTION:
+# the slew and settling allowance); 1471 rows.
+observations:
+  - {start_s: 1800, duration_s: 900.0}
+  - {start_s: 7674, duration_s: 900.0}
+  - {start_s: 13548, duration_s: 900.0}
+  - {start_s: 19422, duration_s: 900.0}
+  - {start_s: 25296, duration_s: 900.0}
+  - {start_s: 31170, duration_s: 900.0}
+  - {start_s: 37044, duration_s: 900.0}
+  - {start_s: 42918, duration_s: 900.0}
+  - {start_s: 48792, duration_s: 900.0}
+  - {start_s: 54666, duration_s: 900.0}
+  - {start_s: 60540, duration_s: 900.0}
+  - {start_s: 66414, duration_s: 900.0}
+  - {start_s: 72288, duration_s: 900.0}
+  - {start_s: 78162, duration_s: 900.0}
+  - {start_s: 84036, duration_s: 900.0}
+  - {start_s: 89910, duration_s: 900.0}
+  - {start_s: 95784, duration_s: 900.0}
+  - {start_s: 101658, duration_s: 900.0}
+  - {start_s: 107532, duration_s: 900.0}
+  - {start_s: 113406, duration_s: 900.0}
+  - {start_s: 119280, duration_s: 900.0}
+  - {start_s: 125154, duration_s: 900.0}
+  - {start_s: 131028, duration_s: 900.0}
+  - {start_s: 136902, duration_s: 900.0}
+  - {start_s: 142776, duration_s: 900.0}
+  - {start_s: 148650, duration_s: 900.0}
+  - {start_s: 154524, duration_s: 900.0}
+  - {start_s: 160398, duration_s: 900.0}
+  - {start_s: 166272, duration_s: 900.0}
+  - {start_s: 172146, duration_s: 900.0}
+  - {start_s: 178020, duration_s: 900.0}
+  - {start_s: 183894, duration_s: 900.0}
+  - {start_s: 189768, duration_s: 900.0}
+  - {start_s: 195642, duration_s: 900.0}
+  - {start_s: 201516, duration_s: 900.0}
+  - {start_s: 207390, duration_s: 900.0}
+  - {start_s: 213264, duration_s: 900.0}
+  - {start_s: 219138, duration_s: 900.0}
+  - {start_s: 225012, duration_s: 900.0}
+  - {start_s: 230886, duration_s: 900.0}
+  - {start_s: 236760, duration_s: 900.0}
+  - {start_s: 242634, duration_s: 900.0}
+  - {start_s: 248508, duration_s: 900.0}
+  - {start_s: 254382, duration_s: 900.0}
+  - {start_s: 260256, duration_s: 900.0}
+  - {start_s: 266130, duration_s: 900.0}
+  - {start_s: 272004, duration_s: 900.0}
+  - {start_s: 277878, duration_s: 900.0}
+  - {start_s: 283752, duration_s: 900.0}
+  - {start_s: 289626, duration_s: 900.0}
+  - {start_s: 295500, duration_s: 900.0}
+  - {start_s: 301374, duration_s: 900.0}
+  - {start_s: 307248, duration_s: 900.0}
+  - {start_s: 313122, duration_s: 900.0}
+  - {start_s: 318996, duration_s: 900.0}
+  - {start_s: 324870, duration_s: 900.0}
+  - {start_s: 330744, duration_s: 900.0}
+  - {start_s: 336618, duration_s: 900.0}
+  - {start_s: 342492, duration_s: 900.0}
+  - {start_s: 348366, duration_s: 900.0}
+  - {start_s: 354240, duration_s: 900.0}
+  - {start_s: 360114, duration_s: 900.0}
+  - {start_s: 365988, duration_s: 900.0}
+  - {start_s: 371862, duration_s: 900.0}
+  - {start_s: 377736, duration_s: 900.0}
+  - {start_s: 383610, duration_s: 900.0}
+  - {start_s: 389484, duration_s: 900.0}
+  - {start_s: 395358, duration_s: 900.0}
+  - {start_s: 401232, duration_s: 900.0}
+  - {start_s: 407106, duration_s: 900.0}
+  - {start_s: 412980, duration_s: 900.0}
+  - {start_s: 418854, duration_s: 900.0}
+  - {start_s: 424728, duration_s: 900.0}
+  - {start_s: 430602, duration_s: 900.0}
+  - {start_s: 436476, duration_s: 900.0}
+  - {start_s: 442350, duration_s: 900.0}
+  - {start_s: 448224, duration_s: 900.0}
+  - {start_s: 454098, duration_s: 900.0}
+  - {start_s: 459972, duration_s: 900.0}
+  - {start_s: 465846, duration_s: 900.0}
+  - {start_s: 471720, duration_s: 900.0}
+  - {start_s: 477594, duration_s: 900.0}
+  - {start_s: 483468, duration_s: 900.0}
+  - {start_s: 489342, duration_s: 900.0}
+  - {start_s: 495216, duration_s: 900.0}
+  - {start_s: 501090, duration_s: 900.0}
+  - {start_s: 506964, duration_s: 900.0}
+  - {start_s: 512838, duration_s: 900.0}
+  - {start_s: 518712, duration_s: 900.0}
+  - {start_s: 524586, duration_s: 900.0}
+  - {start_s: 530460, duration_s: 900.0}
+  - {start_s: 536334, duration_s: 900.0}
+  - {start_s: 542208, duration_s: 900.0}
+  - {start_s: 548082, duration_s: 900.0}
+  - {start_s: 553956, duration_s: 900.0}
+  - {start_s: 559830, duration_s: 900.0}
+  - {start_s: 565704, duration_s: 900.0}
+  - {start_s: 571578, duration_s: 900.0}
+  - {start_s: 577452, duration_s: 900.0}
+  - {start_s: 583326, duration_s: 900.0}
+  - {start_s: 589200, duration_s: 900.0}
+  - {start_s: 595074, duration_s: 900.0}
+  - {start_s: 600948, duration_s: 900.0}
+  - {start_s: 606822, duration_s: 900.0}
+  - {start_s: 612696, duration_s: 900.0}
+  - {start_s: 618570, duration_s: 900.0}
+  - {start_s: 624444, duration_s: 900.0}
+  - {start_s: 630318, duration_s: 900.0}
+  - {start_s: 636192, duration_s: 900.0}
+  - {start_s: 642066, duration_s: 900.0}
+  - {start_s: 647940, duration_s: 900.0}
+  - {start_s: 653814, duration_s: 900.0}
+  - {start_s: 659688, duration_s: 900.0}
+  - {start_s: 665562, duration_s: 900.0}
+  - {start_s: 671436, duration_s: 900.0}
+  - {start_s: 677310, duration_s: 900.0}
+  - {start_s: 683184, duration_s: 900.0}
+  - {start_s: 689058, duration_s: 900.0}
+  - {start_s: 694932, duration_s: 900.0}
+  - {start_s: 700806, duration_s: 900.0}
+  - {start_s: 706680, duration_s: 900.0}
+  - {start_s: 712554, duration_s: 900.0}
+  - {start_s: 718428, duration_s: 900.0}
+  - {start_s: 724302, duration_s: 900.0}
+  - {start_s: 730176, duration_s: 900.0}
+  - {start_s: 736050, duration_s: 900.0}
+  - {start_s: 741924, duration_s: 900.0}
+  - {start_s: 747798, duration_s: 900.0}
+  - {start_s: 753672, duration_s: 900.0}
+  - {start_s: 759546, duration_s: 900.0}
+  - {start_s: 765420, duration_s: 900.0}
+  - {start_s: 771294, duration_s: 900.0}
+  - {start_s: 777168, duration_s: 900.0}
+  - {start_s: 783042, duration_s: 900.0}
+  - {start_s: 788916, duration_s: 900.0}
+  - {start_s: 794790, duration_s: 900.0}
+  - {start_s: 800664, duration_s: 900.0}
+  - {start_s: 806538, duration_s: 900.0}
+  - {start_s: 812412, duration_s: 900.0}
+  - {start_s: 818286, duration_s: 900.0}
+  - {start_s: 824160, duration_s: 900.0}
+  - {start_s: 830034, duration_s: 900.0}
+  - {start_s: 835908, duration_s: 900.0}
+  - {start_s: 841782, duration_s: 900.0}
+  - {start_s: 847656, duration_s: 900.0}
+  - {start_s: 853530, duration_s: 900.0}
+  - {start_s: 859404, duration_s: 900.0}
+  - {start_s: 865278, duration_s: 900.0}
+  - {start_s: 871152, duration_s: 900.0}
+  - {start_s: 877026, duration_s: 900.0}
+  - {start_s: 882900, duration_s: 900.0}
+  - {start_s: 888774, duration_s: 900.0}
+  - {start_s: 894648, duration_s: 900.0}
+  - {start_s: 900522, duration_s: 900.0}
+  - {start_s: 906396, duration_s: 900.0}
+  - {start_s: 912270, duration_s: 900.0}
+  - {start_s: 918144, duration_s: 900.0}
+  - {start_s: 924018, duration_s: 900.0}
+  - {start_s: 929892, duration_s: 900.0}
+  - {start_s: 935766, duration_s: 900.0}
+  - {start_s: 941640, duration_s: 900.0}
+  - {start_s: 947514, duration_s: 900.0}
+  - {start_s: 953388, duration_s: 900.0}
+  - {start_s: 959262, duration_s: 900.0}
+  - {start_s: 965136, duration_s: 900.0}
+  - {start_s: 971010, duration_s: 900.0}
+  - {start_s: 976884, duration_s: 900.0}
+  - {start_s: 982758, duration_s: 900.0}
+  - {start_s: 988632, duration_s: 900.0}
+  - {start_s: 994506, duration_s: 900.0}
+  - {start_s: 1000380, duration_s: 900.0}
+  - {start_s: 1006254, duration_s: 900.0}
+  - {start_s: 1012128, duration_s: 900.0}
+  - {start_s: 1018002, duration_s: 900.0}
+  - {start_s: 1023876, duration_s: 900.0}
+  - {start_s: 1029750, duration_s: 900.0}
+  - {start_s: 1035624, duration_s: 900.0}
+  - {start_s: 1041498, duration_s: 900.0}
+  - {start_s: 1047372, duration_s: 900.0}
+  - {start_s: 1053246, duration_s: 900.0}
+  - {start_s: 1059120, duration_s: 900.0}
+  - {start_s: 1064994, duration_s: 900.0}
+  - {start_s: 1070868, duration_s: 900.0}
+  - {start_s: 1076742, duration_s: 900.0}
+  - {start_s: 1082616, duration_s: 900.0}
+  - {start_s: 1088490, duration_s: 900.0}
+  - {start_s: 1094364, duration_s: 900.0}
+  - {start_s: 1100238, duration_s: 900.0}
+  - {start_s: 1106112, duration_s: 900.0}
+  - {start_s: 1111986, duration_s: 900.0}
+  - {start_s: 1117860, duration_s: 900.0}
+  - {start_s: 1123734, duration_s: 900.0}
+  - {start_s: 1129608, duration_s: 900.0}
+  - {start_s: 1135482, duration_s: 900.0}
+  - {start_s: 1141356, duration_s: 900.0}
+  - {start_s: 1147230, duration_s: 900.0}
+  - {start_s: 1153104, duration_s: 900.0}
+  - {start_s: 1158978, duration_s: 900.0}
+  - {start_s: 1164852, duration_s: 900.0}
+  - {start_s: 1170726, duration_s: 900.0}
+  - {start_s: 1176600, duration_s: 900.0}
+  - {start_s: 1182474, duration_s: 900.0}
+  - {start_s: 1188348, duration_s: 900.0}
+  - {start_s: 1194222, duration_s: 900.0}
+  - {start_s: 1200096, duration_s: 900.0}
+  - {start_s: 1205970, duration_s: 900.0}
+  - {start_s: 1211844, duration_s: 900.0}
+  - {start_s: 1217718, duration_s: 900.0}
+  - {start_s: 1223592, duration_s: 900.0}
+  - {start_s: 1229466, duration_s: 900.0}
+  - {start_s: 1235340, duration_s: 900.0}
+  - {start_s: 1241214, duration_s: 900.0}
+  - {start_s: 1247088, duration_s: 900.0}
+  - {start_s: 1252962, duration_s: 900.0}
+  - {start_s: 1258836, duration_s: 900.0}
+  - {start_s: 1264710, duration_s: 900.0}
+  - {start_s: 1270584, duration_s: 900.0}
+  - {start_s: 1276458, duration_s: 900.0}
+  - {start_s: 1282332, duration_s: 900.0}
+  - {start_s: 1288206, duration_s: 900.0}
+  - {start_s: 1294080, duration_s: 900.0}
+  - {start_s: 1299954, duration_s: 900.0}
+  - {start_s: 1305828, duration_s: 900.0}
+  - {start_s: 1311702, duration_s: 900.0}
+  - {start_s: 1317576, duration_s: 900.0}
+  - {start_s: 1323450, duration_s: 900.0}
+  - {start_s: 1329324, duration_s: 900.0}
+  - {start_s: 1335198, duration_s: 900.0}
+  - {start_s: 1341072, duration_s: 900.0}
+  - {start_s: 1346946, duration_s: 900.0}
+  - {start_s: 1352820, duration_s: 900.0}
+  - {start_s: 1358694, duration_s: 900.0}
+  - {start_s: 1364568, duration_s: 900.0}
+  - {start_s: 1370442, duration_s: 900.0}
+  - {start_s: 1376316, duration_s: 900.0}
+  - {start_s: 1382190, duration_s: 900.0}
+  - {start_s: 1388064, duration_s: 900.0}
+  - {start_s: 1393938, duration_s: 900.0}
+  - {start_s: 1399812, duration_s: 900.0}
+  - {start_s: 1405686, duration_s: 900.0}
+  - {start_s: 1411560, duration_s: 900.0}
+  - {start_s: 1417434, duration_s: 900.0}
+  - {start_s: 1423308, duration_s: 900.0}
+  - {start_s: 1429182, duration_s: 900.0}
+  - {start_s: 1435056, duration_s: 900.0}
+  - {start_s: 1440930, duration_s: 900.0}
+  - {start_s: 1446804, duration_s: 900.0}
+  - {start_s: 1452678, duration_s: 900.0}
+  - {start_s: 1458552, duration_s: 900.0}
+  - {start_s: 1464426, duration_s: 900.0}
+  - {start_s: 1470300, duration_s: 900.0}
+  - {start_s: 1476174, duration_s: 900.0}
+  - {start_s: 1482048, duration_s: 900.0}
+  - {start_s: 1487922, duration_s: 900.0}
+  - {start_s: 1493796, duration_s: 900.0}
+  - {start_s: 1499670, duration_s: 900.0}
+  - {start_s: 1505544, duration_s: 900.0}
+  - {start_s: 1511418, duration_s: 900.0}
+  - {start_s: 1517292, duration_s: 900.0}
+  - {start_s: 1523166, duration_s: 900.0}
+  - {start_s: 1529040, duration_s: 900.0}
+  - {start_s: 1534914, duration_s: 900.0}
+  - {start_s: 1540788, duration_s: 900.0}
+  - {start_s: 1546662, duration_s: 900.0}
+  - {start_s: 1552536, duration_s: 900.0}
+  - {start_s: 1558410, duration_s: 900.0}
+  - {start_s: 1564284, duration_s: 900.0}
+  - {start_s: 1570158, duration_s: 900.0}
+  - {start_s: 1576032, duration_s: 900.0}
+  - {start_s: 1581906, duration_s: 900.0}
+  - {start_s: 1587780, duration_s: 900.0}
+  - {start_s: 1593654, duration_s: 900.0}
+  - {start_s: 1599528, duration_s: 900.0}
+  - {start_s: 1605402, duration_s: 900.0}
+  - {start_s: 1611276, duration_s: 900.0}
+  - {start_s: 1617150, duration_s: 900.0}
+  - {start_s: 1623024, duration_s: 900.0}
+  - {start_s: 1628898, duration_s: 900.0}
+  - {start_s: 1634772, duration_s: 900.0}
+  - {start_s: 1640646, duration_s: 900.0}
+  - {start_s: 1646520, duration_s: 900.0}
+  - {start_s: 1652394, duration_s: 900.0}
+  - {start_s: 1658268, duration_s: 900.0}
+  - {start_s: 1664142, duration_s: 900.0}
+  - {start_s: 1670016, duration_s: 900.0}
+  - {start_s: 1675890, duration_s: 900.0}
+  - {start_s: 1681764, duration_s: 900.0}
+  - {start_s: 1687638, duration_s: 900.0}
+  - {start_s: 1693512, duration_s: 900.0}
+  - {start_s: 1699386, duration_s: 900.0}
+  - {start_s: 1705260, duration_s: 900.0}
+  - {start_s: 1711134, duration_s: 900.0}
+  - {start_s: 1717008, duration_s: 900.0}
+  - {start_s: 1722882, duration_s: 900.0}
+  - {start_s: 1728756, duration_s: 900.0}
+  - {start_s: 1734630, duration_s: 900.0}
+  - {start_s: 1740504, duration_s: 900.0}
+  - {start_s: 1746378, duration_s: 900.0}
+  - {start_s: 1752252, duration_s: 900.0}
+  - {start_s: 1758126, duration_s: 900.0}
+  - {start_s: 1764000, duration_s: 900.0}
+  - {start_s: 1769874, duration_s: 900.0}
+  - {start_s: 1775748, duration_s: 900.0}
+  - {start_s: 1781622, duration_s: 900.0}
+  - {start_s: 1787496, duration_s: 900.0}
+  - {start_s: 1793370, duration_s: 900.0}
+  - {start_s: 1799244, duration_s: 900.0}
+  - {start_s: 1805118, duration_s: 900.0}
+  - {start_s: 1810992, duration_s: 900.0}
+  - {start_s: 1816866, duration_s: 900.0}
+  - {start_s: 1822740, duration_s: 900.0}
+  - {start_s: 1828614, duration_s: 900.0}
+  - {start_s: 1834488, duration_s: 900.0}
+  - {start_s: 1840362, duration_s: 900.0}
+  - {start_s: 1846236, duration_s: 900.0}
+  - {start_s: 1852110, duration_s: 900.0}
+  - {start_s: 1857984, duration_s: 900.0}
+  - {start_s: 1863858, duration_s: 900.0}
+  - {start_s: 1869732, duration_s: 900.0}
+  - {start_s: 1875606, duration_s: 900.0}
+  - {start_s: 1881480, duration_s: 900.0}
+  - {start_s: 1887354, duration_s: 900.0}
+  - {start_s: 1893228, duration_s: 900.0}
+  - {start_s: 1899102, duration_s: 900.0}
+  - {start_s: 1904976, duration_s: 900.0}
+  - {start_s: 1910850, duration_s: 900.0}
+  - {start_s: 1916724, duration_s: 900.0}
+  - {start_s: 1922598, duration_s: 900.0}
+  - {start_s: 1928472, duration_s: 900.0}
+  - {start_s: 1934346, duration_s: 900.0}
+  - {start_s: 1940220, duration_s: 900.0}
+  - {start_s: 1946094, duration_s: 900.0}
+  - {start_s: 1951968, duration_s: 900.0}
+  - {start_s: 1957842, duration_s: 900.0}
+  - {start_s: 1963716, duration_s: 900.0}
+  - {start_s: 1969590, duration_s: 900.0}
+  - {start_s: 1975464, duration_s: 900.0}
+  - {start_s: 1981338, duration_s: 900.0}
+  - {start_s: 1987212, duration_s: 900.0}
+  - {start_s: 1993086, duration_s: 900.0}
+  - {start_s: 1998960, duration_s: 900.0}
+  - {start_s: 2004834, duration_s: 900.0}
+  - {start_s: 2010708, duration_s: 900.0}
+  - {start_s: 2016582, duration_s: 900.0}
+  - {start_s: 2022456, duration_s: 900.0}
+  - {start_s: 2028330, duration_s: 900.0}
+  - {start_s: 2034204, duration_s: 900.0}
+  - {start_s: 2040078, duration_s: 900.0}
+  - {start_s: 2045952, duration_s: 900.0}
+  - {start_s: 2051826, duration_s: 900.0}
+  - {start_s: 2057700, duration_s: 900.0}
+  - {start_s: 2063574, duration_s: 900.0}
+  - {start_s: 2069448, duration_s: 900.0}
+  - {start_s: 2075322, duration_s: 900.0}
+  - {start_s: 2081196, duration_s: 900.0}
+  - {start_s: 2087070, duration_s: 900.0}
+  - {start_s: 2092944, duration_s: 900.0}
+  - {start_s: 2098818, duration_s: 900.0}
+  - {start_s: 2104692, duration_s: 900.0}
+  - {start_s: 2110566, duration_s: 900.0}
+  - {start_s: 2116440, duration_s: 900.0}
+  - {start_s: 2122314, duration_s: 900.0}
+  - {start_s: 2128188, duration_s: 900.0}
+  - {start_s: 2134062, duration_s: 900.0}
+  - {start_s: 2139936, duration_s: 900.0}
+  - {start_s: 2145810, duration_s: 900.0}
+  - {start_s: 2151684, duration_s: 900.0}
+  - {start_s: 2157558, duration_s: 900.0}
+  - {start_s: 2163432, duration_s: 900.0}
+  - {start_s: 2169306, duration_s: 900.0}
+  - {start_s: 2175180, duration_s: 900.0}
+  - {start_s: 2181054, duration_s: 900.0}
+  - {start_s: 2186928, duration_s: 900.0}
+  - {start_s: 2192802, duration_s: 900.0}
+  - {start_s: 2198676, duration_s: 900.0}
+  - {start_s: 2204550, duration_s: 900.0}
+  - {start_s: 2210424, duration_s: 900.0}
+  - {start_s: 2216298, duration_s: 900.0}
+  - {start_s: 2222172, duration_s: 900.0}
+  - {start_s: 2228046, duration_s: 900.0}
+  - {start_s: 2233920, duration_s: 900.0}
+  - {start_s: 2239794, duration_s: 900.0}
+  - {start_s: 2245668, duration_s: 900.0}
+  - {start_s: 2251542, duration_s: 900.0}
+  - {start_s: 2257416, duration_s: 900.0}
+  - {start_s: 2263290, duration_s: 900.0}
+  - {start_s: 2269164, duration_s: 900.0}
+  - {start_s: 2275038, duration_s: 900.0}
+  - {start_s: 2280912, duration_s: 900.0}
+  - {start_s: 2286786, duration_s: 900.0}
+  - {start_s: 2292660, duration_s: 900.0}
+  - {start_s: 2298534, duration_s: 900.0}
+  - {start_s: 2304408, duration_s: 900.0}
+  - {start_s: 2310282, duration_s: 900.0}
+  - {start_s: 2316156, duration_s: 900.0}
+  - {start_s: 2322030, duration_s: 900.0}
+  - {start_s: 2327904, duration_s: 900.0}
+  - {start_s: 2333778, duration_s: 900.0}
+  - {start_s: 2339652, duration_s: 900.0}
+  - {start_s: 2345526, duration_s: 900.0}
+  - {start_s: 2351400, duration_s: 900.0}
+  - {start_s: 2357274, duration_s: 900.0}
+  - {start_s: 2363148, duration_s: 900.0}
+  - {start_s: 2369022, duration_s: 900.0}
+  - {start_s: 2374896, duration_s: 900.0}
+  - {start_s: 2380770, duration_s: 900.0}
+  - {start_s: 2386644, duration_s: 900.0}
+  - {start_s: 2392518, duration_s: 900.0}
+  - {start_s: 2398392, duration_s: 900.0}
+  - {start_s: 2404266, duration_s: 900.0}
+  - {start_s: 2410140, duration_s: 900.0}
+  - {start_s: 2416014, duration_s: 900.0}
+  - {start_s: 2421888, duration_s: 900.0}
+  - {start_s: 2427762, duration_s: 900.0}
+  - {start_s: 2433636, duration_s: 900.0}
+  - {start_s: 2439510, duration_s: 900.0}
+  - {start_s: 2445384, duration_s: 900.0}
+  - {start_s: 2451258, duration_s: 900.0}
+  - {start_s: 2457132, duration_s: 900.0}
+  - {start_s: 2463006, duration_s: 900.0}
+  - {start_s: 2468880, duration_s: 900.0}
+  - {start_s: 2474754, duration_s: 900.0}
+  - {start_s: 2480628, duration_s: 900.0}
+  - {start_s: 2486502, duration_s: 900.0}
+  - {start_s: 2492376, duration_s: 900.0}
+  - {start_s: 2498250, duration_s: 900.0}
+  - {start_s: 2504124, duration_s: 900.0}
+  - {start_s: 2509998, duration_s: 900.0}
+  - {start_s: 2515872, duration_s: 900.0}
+  - {start_s: 2521746, duration_s: 900.0}
+  - {start_s: 2527620, duration_s: 900.0}
+  - {start_s: 2533494, duration_s: 900.0}
+  - {start_s: 2539368, duration_s: 900.0}
+  - {start_s: 2545242, duration_s: 900.0}
+  - {start_s: 2551116, duration_s: 900.0}
+  - {start_s: 2556990, duration_s: 900.0}
+  - {start_s: 2562864, duration_s: 900.0}
+  - {start_s: 2568738, duration_s: 900.0}
+  - {start_s: 2574612, duration_s: 900.0}
+  - {start_s: 2580486, duration_s: 900.0}
+  - {start_s: 2586360, duration_s: 900.0}
+  - {start_s: 2592234, duration_s: 900.0}
+  - {start_s: 2598108, duration_s: 900.0}
+  - {start_s: 2603982, duration_s: 900.0}
+  - {start_s: 2609856, duration_s: 900.0}
+  - {start_s: 2615730, duration_s: 900.0}
+  - {start_s: 2621604, duration_s: 900.0}
+  - {start_s: 2627478, duration_s: 900.0}
+  - {start_s: 2633352, duration_s: 900.0}
+  - {start_s: 2639226, duration_s: 900.0}
+  - {start_s: 2645100, duration_s: 900.0}
+  - {start_s: 2650974, duration_s: 900.0}
+  - {start_s: 2656848, duration_s: 900.0}
+  - {start_s: 2662722, duration_s: 900.0}
+  - {start_s: 2668596, duration_s: 900.0}
+  - {start_s: 2674470, duration_s: 900.0}
+  - {start_s: 2680344, duration_s: 900.0}
+  - {start_s: 2686218, duration_s: 900.0}
+  - {start_s: 2692092, duration_s: 900.0}
+  - {start_s: 2697966, duration_s: 900.0}
+  - {start_s: 2703840, duration_s: 900.0}
+  - {start_s: 2709714, duration_s: 900.0}
+  - {start_s: 2715588, duration_s: 900.0}
+  - {start_s: 2721462, duration_s: 900.0}
+  - {start_s: 2727336, duration_s: 900.0}
+  - {start_s: 2733210, duration_s: 900.0}
+  - {start_s: 2739084, duration_s: 900.0}
+  - {start_s: 2744958, duration_s: 900.0}
+  - {start_s: 2750832, duration_s: 900.0}
+  - {start_s: 2756706, duration_s: 900.0}
+  - {start_s: 2762580, duration_s: 900.0}
+  - {start_s: 2768454, duration_s: 900.0}
+  - {start_s: 2774328, duration_s: 900.0}
+  - {start_s: 2780202, duration_s: 900.0}
+  - {start_s: 2786076, duration_s: 900.0}
+  - {start_s: 2791950, duration_s: 900.0}
+  - {start_s: 2797824, duration_s: 900.0}
+  - {start_s: 2803698, duration_s: 900.0}
+  - {start_s: 2809572, duration_s: 900.0}
+  - {start_s: 2815446, duration_s: 900.0}
+  - {start_s: 2821320, duration_s: 900.0}
+  - {start_s: 2827194, duration_s: 900.0}
+  - {start_s: 2833068, duration_s: 900.0}
+  - {start_s: 2838942, duration_s: 900.0}
+  - {start_s: 2844816, duration_s: 900.0}
+  - {start_s: 2850690, duration_s: 900.0}
+  - {start_s: 2856564, duration_s: 900.0}
+  - {start_s: 2862438, duration_s: 900.0}
+  - {start_s: 2868312, duration_s: 900.0}
+  - {start_s: 2874186, duration_s: 900.0}
+  - {start_s: 2880060, duration_s: 900.0}
+  - {start_s: 2885934, duration_s: 900.0}
+  - {start_s: 2891808, duration_s: 900.0}
+  - {start_s: 2897682, duration_s: 900.0}
+  - {start_s: 2903556, duration_s: 900.0}
+  - {start_s: 2909430, duration_s: 900.0}
+  - {start_s: 2915304, duration_s: 900.0}
+  - {start_s: 2921178, duration_s: 900.0}
+  - {start_s: 2927052, duration_s: 900.0}
+  - {start_s: 2932926, duration_s: 900.0}
+  - {start_s: 2938800, duration_s: 900.0}
+  - {start_s: 2944674, duration_s: 900.0}
+  - {start_s: 2950548, duration_s: 900.0}
+  - {start_s: 2956422, duration_s: 900.0}
+  - {start_s: 2962296, duration_s: 900.0}
+  - {start_s: 2968170, duration_s: 900.0}
+  - {start_s: 2974044, duration_s: 900.0}
+  - {start_s: 2979918, duration_s: 900.0}
+  - {start_s: 2985792, duration_s: 900.0}
+  - {start_s: 2991666, duration_s: 900.0}
+  - {start_s: 2997540, duration_s: 900.0}
+  - {start_s: 3003414, duration_s: 900.0}
+  - {start_s: 3009288, duration_s: 900.0}
+  - {start_s: 3015162, duration_s: 900.0}
+  - {start_s: 3021036, duration_s: 900.0}
+  - {start_s: 3026910, duration_s: 900.0}
+  - {start_s: 3032784, duration_s: 900.0}
+  - {start_s: 3038658, duration_s: 900.0}
+  - {start_s: 3044532, duration_s: 900.0}
+  - {start_s: 3050406, duration_s: 900.0}
+  - {start_s: 3056280, duration_s: 900.0}
+  - {start_s: 3062154, duration_s: 900.0}
+  - {start_s: 3068028, duration_s: 900.0}
+  - {start_s: 3073902, duration_s: 900.0}
+  - {start_s: 3079776, duration_s: 900.0}
+  - {start_s: 3085650, duration_s: 900.0}
+  - {start_s: 3091524, duration_s: 900.0}
+  - {start_s: 3097398, duration_s: 900.0}
+  - {start_s: 3103272, duration_s: 900.0}
+  - {start_s: 3109146, duration_s: 900.0}
+  - {start_s: 3115020, duration_s: 900.0}
+  - {start_s: 3120894, duration_s: 900.0}
+  - {start_s: 3126768, duration_s: 900.0}
+  - {start_s: 3132642, duration_s: 900.0}
+  - {start_s: 3138516, duration_s: 900.0}
+  - {start_s: 3144390, duration_s: 900.0}
+  - {start_s: 3150264, duration_s: 900.0}
+  - {start_s: 3156138, duration_s: 900.0}
+  - {start_s: 3162012, duration_s: 900.0}
+  - {start_s: 3167886, duration_s: 900.0}
+  - {start_s: 3173760, duration_s: 900.0}
+  - {start_s: 3179634, duration_s: 900.0}
+  - {start_s: 3185508, duration_s: 900.0}
+  - {start_s: 3191382, duration_s: 900.0}
+  - {start_s: 3197256, duration_s: 900.0}
+  - {start_s: 3203130, duration_s: 900.0}
+  - {start_s: 3209004, duration_s: 900.0}
+  - {start_s: 3214878, duration_s: 900.0}
+  - {start_s: 3220752, duration_s: 900.0}
+  - {start_s: 3226626, duration_s: 900.0}
+  - {start_s: 3232500, duration_s: 900.0}
+  - {start_s: 3238374, duration_s: 900.0}
+  - {start_s: 3244248, duration_s: 900.0}
+  - {start_s: 3250122, duration_s: 900.0}
+  - {start_s: 3255996, duration_s: 900.0}
+  - {start_s: 3261870, duration_s: 900.0}
+  - {start_s: 3267744, duration_s: 900.0}
+  - {start_s: 3273618, duration_s: 900.0}
+  - {start_s: 3279492, duration_s: 900.0}
+  - {start_s: 3285366, duration_s: 900.0}
+  - {start_s: 3291240, duration_s: 900.0}
+  - {start_s: 3297114, duration_s: 900.0}
+  - {start_s: 3302988, duration_s: 900.0}
+  - {start_s: 3308862, duration_s: 900.0}
+  - {start_s: 3314736, duration_s: 900.0}
+  - {start_s: 3320610, duration_s: 900.0}
+  - {start_s: 3326484, duration_s: 900.0}
+  - {start_s: 3332358, duration_s: 900.0}
+  - {start_s: 3338232, duration_s: 900.0}
+  - {start_s: 3344106, duration_s: 900.0}
+  - {start_s: 3349980, duration_s: 900.0}
+  - {start_s: 3355854, duration_s: 900.0}
+  - {start_s: 3361728, duration_s: 900.0}
+  - {start_s: 3367602, duration_s: 900.0}
+  - {start_s: 3373476, duration_s: 900.0}
+  - {start_s: 3379350, duration_s: 900.0}
+  - {start_s: 3385224, duration_s: 900.0}
+  - {start_s: 3391098, duration_s: 900.0}
+  - {start_s: 3396972, duration_s: 900.0}
+  - {start_s: 3402846, duration_s: 900.0}
+  - {start_s: 3408720, duration_s: 900.0}
+  - {start_s: 3414594, duration_s: 900.0}
+  - {start_s: 3420468, duration_s: 900.0}
+  - {start_s: 3426342, duration_s: 900.0}
+  - {start_s: 3432216, duration_s: 900.0}
+  - {start_s: 3438090, duration_s: 900.0}
+  - {start_s: 3443964, duration_s: 900.0}
+  - {start_s: 3449838, duration_s: 900.0}
+  - {start_s: 3455712, duration_s: 900.0}
+  - {start_s: 3461586, duration_s: 900.0}
+  - {start_s: 3467460, duration_s: 900.0}
+  - {start_s: 3473334, duration_s: 900.0}
+  - {start_s: 3479208, duration_s: 900.0}
+  - {start_s: 3485082, duration_s: 900.0}
+  - {start_s: 3490956, duration_s: 900.0}
+  - {start_s: 3496830, duration_s: 900.0}
+  - {start_s: 3502704, duration_s: 900.0}
+  - {start_s: 3508578, duration_s: 900.0}
+  - {start_s: 3514452, duration_s: 900.0}
+  - {start_s: 3520326, duration_s: 900.0}
+  - {start_s: 3526200, duration_s: 900.0}
+  - {start_s: 3532074, duration_s: 900.0}
+  - {start_s: 3537948, duration_s: 900.0}
+  - {start_s: 3543822, duration_s: 900.0}
+  - {start_s: 3549696, duration_s: 900.0}
+  - {start_s: 3555570, duration_s: 900.0}
+  - {start_s: 3561444, duration_s: 900.0}
+  - {start_s: 3567318, duration_s: 900.0}
+  - {start_s: 3573192, duration_s: 900.0}
+  - {start_s: 3579066, duration_s: 900.0}
+  - {start_s: 3584940, duration_s: 900.0}
+  - {start_s: 3590814, duration_s: 900.0}
+  - {start_s: 3596688, duration_s: 900.0}
+  - {start_s: 3602562, duration_s: 900.0}
+  - {start_s: 3608436, duration_s: 900.0}
+  - {start_s: 3614310, duration_s: 900.0}
+  - {start_s: 3620184, duration_s: 900.0}
+  - {start_s: 3626058, duration_s: 900.0}
+  - {start_s: 3631932, duration_s: 900.0}
+  - {start_s: 3637806, duration_s: 900.0}
+  - {start_s: 3643680, duration_s: 900.0}
+  - {start_s: 3649554, duration_s: 900.0}
+  - {start_s: 3655428, duration_s: 900.0}
+  - {start_s: 3661302, duration_s: 900.0}
+  - {start_s: 3667176, duration_s: 900.0}
+  - {start_s: 3673050, duration_s: 900.0}
+  - {start_s: 3678924, duration_s: 900.0}
+  - {start_s: 3684798, duration_s: 900.0}
+  - {start_s: 3690672, duration_s: 900.0}
+  - {start_s: 3696546, duration_s: 900.0}
+  - {start_s: 3702420, duration_s: 900.0}
+  - {start_s: 3708294, duration_s: 900.0}
+  - {start_s: 3714168, duration_s: 900.0}
+  - {start_s: 3720042, duration_s: 900.0}
+  - {start_s: 3725916, duration_s: 900.0}
+  - {start_s: 3731790, duration_s: 900.0}
+  - {start_s: 3737664, duration_s: 900.0}
+  - {start_s: 3743538, duration_s: 900.0}
+  - {start_s: 3749412, duration_s: 900.0}
+  - {start_s: 3755286, duration_s: 900.0}
+  - {start_s: 3761160, duration_s: 900.0}
+  - {start_s: 3767034, duration_s: 900.0}
+  - {start_s: 3772908, duration_s: 900.0}
+  - {start_s: 3778782, duration_s: 900.0}
+  - {start_s: 3784656, duration_s: 900.0}
+  - {start_s: 3790530, duration_s: 900.0}
+  - {start_s: 3796404, duration_s: 900.0}
+  - {start_s: 3802278, duration_s: 900.0}
+  - {start_s: 3808152, duration_s: 900.0}
+  - {start_s: 3814026, duration_s: 900.0}
+  - {start_s: 3819900, duration_s: 900.0}
+  - {start_s: 3825774, duration_s: 900.0}
+  - {start_s: 3831648, duration_s: 900.0}
+  - {start_s: 3837522, duration_s: 900.0}
+  - {start_s: 3843396, duration_s: 900.0}
+  - {start_s: 3849270, duration_s: 900.0}
+  - {start_s: 3855144, duration_s: 900.0}
+  - {start_s: 3861018, duration_s: 900.0}
+  - {start_s: 3866892, duration_s: 900.0}
+  - {start_s: 3872766, duration_s: 900.0}
+  - {start_s: 3878640, duration_s: 900.0}
+  - {start_s: 3884514, duration_s: 900.0}
+  - {start_s: 3890388, duration_s: 900.0}
+  - {start_s: 3896262, duration_s: 900.0}
+  - {start_s: 3902136, duration_s: 900.0}
+  - {start_s: 3908010, duration_s: 900.0}
+  - {start_s: 3913884, duration_s: 900.0}
+  - {start_s: 3919758, duration_s: 900.0}
+  - {start_s: 3925632, duration_s: 900.0}
+  - {start_s: 3931506, duration_s: 900.0}
+  - {start_s: 3937380, duration_s: 900.0}
+  - {start_s: 3943254, duration_s: 900.0}
+  - {start_s: 3949128, duration_s: 900.0}
+  - {start_s: 3955002, duration_s: 900.0}
+  - {start_s: 3960876, duration_s: 900.0}
+  - {start_s: 3966750, duration_s: 900.0}
+  - {start_s: 3972624, duration_s: 900.0}
+  - {start_s: 3978498, duration_s: 900.0}
+  - {start_s: 3984372, duration_s: 900.0}
+  - {start_s: 3990246, duration_s: 900.0}
+  - {start_s: 3996120, duration_s: 900.0}
+  - {start_s: 4001994, duration_s: 900.0}
+  - {start_s: 4007868, duration_s: 900.0}
+  - {start_s: 4013742, duration_s: 900.0}
+  - {start_s: 4019616, duration_s: 900.0}
+  - {start_s: 4025490, duration_s: 900.0}
+  - {start_s: 4031364, duration_s: 900.0}
+  - {start_s: 4037238, duration_s: 900.0}
+  - {start_s: 4043112, duration_s: 900.0}
+  - {start_s: 4048986, duration_s: 900.0}
+  - {start_s: 4054860, duration_s: 900.0}
+  - {start_s: 4060734, duration_s: 900.0}
+  - {start_s: 4066608, duration_s: 900.0}
+  - {start_s: 4072482, duration_s: 900.0}
+  - {start_s: 4078356, duration_s: 900.0}
+  - {start_s: 4084230, duration_s: 900.0}
+  - {start_s: 4090104, duration_s: 900.0}
+  - {start_s: 4095978, duration_s: 900.0}
+  - {start_s: 4101852, duration_s: 900.0}
+  - {start_s: 4107726, duration_s: 900.0}
+  - {start_s: 4113600, duration_s: 900.0}
+  - {start_s: 4119474, duration_s: 900.0}
+  - {start_s: 4125348, duration_s: 900.0}
+  - {start_s: 4131222, duration_s: 900.0}
+  - {start_s: 4137096, duration_s: 900.0}
+  - {start_s: 4142970, duration_s: 900.0}
+  - {start_s: 4148844, duration_s: 900.0}
+  - {start_s: 4154718, duration_s: 900.0}
+  - {start_s: 4160592, duration_s: 900.0}
+  - {start_s: 4166466, duration_s: 900.0}
+  - {start_s: 4172340, duration_s: 900.0}
+  - {start_s: 4178214, duration_s: 900.0}
+  - {start_s: 4184088, duration_s: 900.0}
+  - {start_s: 4189962, duration_s: 900.0}
+  - {start_s: 4195836, duration_s: 900.0}
+  - {start_s: 4201710, duration_s: 900.0}
+  - {start_s: 4207584, duration_s: 900.0}
+  - {start_s: 4213458, duration_s: 900.0}
+  - {start_s: 4219332, duration_s: 900.0}
+  - {start_s: 4225206, duration_s: 900.0}
+  - {start_s: 4231080, duration_s: 900.0}
+  - {start_s: 4236954, duration_s: 900.0}
+  - {start_s: 4242828, duration_s: 900.0}
+  - {start_s: 4248702, duration_s: 900.0}
+  - {start_s: 4254576, duration_s: 900.0}
+  - {start_s: 4260450, duration_s: 900.0}
+  - {start_s: 4266324, duration_s: 900.0}
+  - {start_s: 4272198, duration_s: 900.0}
+  - {start_s: 4278072, duration_s: 900.0}
+  - {start_s: 4283946, duration_s: 900.0}
+  - {start_s: 4289820, duration_s: 900.0}
+  - {start_s: 4295694, duration_s: 900.0}
+  - {start_s: 4301568, duration_s: 900.0}
+  - {start_s: 4307442, duration_s: 900.0}
+  - {start_s: 4313316, duration_s: 900.0}
+  - {start_s: 4319190, duration_s: 900.0}
+  - {start_s: 4325064, duration_s: 900.0}
+  - {start_s: 4330938, duration_s: 900.0}
+  - {start_s: 4336812, duration_s: 900.0}
+  - {start_s: 4342686, duration_s: 900.0}
+  - {start_s: 4348560, duration_s: 900.0}
+  - {start_s: 4354434, duration_s: 900.0}
+  - {start_s: 4360308, duration_s: 900.0}
+  - {start_s: 4366182, duration_s: 900.0}
+  - {start_s: 4372056, duration_s: 900.0}
+  - {start_s: 4377930, duration_s: 900.0}
+  - {start_s: 4383804, duration_s: 900.0}
+  - {start_s: 4389678, duration_s: 900.0}
+  - {start_s: 4395552, duration_s: 900.0}
+  - {start_s: 4401426, duration_s: 900.0}
+  - {start_s: 4407300, duration_s: 900.0}
+  - {start_s: 4413174, duration_s: 900.0}
+  - {start_s: 4419048, duration_s: 900.0}
+  - {start_s: 4424922, duration_s: 900.0}
+  - {start_s: 4430796, duration_s: 900.0}
+  - {start_s: 4436670, duration_s: 900.0}
+  - {start_s: 4442544, duration_s: 900.0}
+  - {start_s: 4448418, duration_s: 900.0}
+  - {start_s: 4454292, duration_s: 900.0}
+  - {start_s: 4460166, duration_s: 900.0}
+  - {start_s: 4466040, duration_s: 900.0}
+  - {start_s: 4471914, duration_s: 900.0}
+  - {start_s: 4477788, duration_s: 900.0}
+  - {start_s: 4483662, duration_s: 900.0}
+  - {start_s: 4489536, duration_s: 900.0}
+  - {start_s: 4495410, duration_s: 900.0}
+  - {start_s: 4501284, duration_s: 900.0}
+  - {start_s: 4507158, duration_s: 900.0}
+  - {start_s: 4513032, duration_s: 900.0}
+  - {start_s: 4518906, duration_s: 900.0}
+  - {start_s: 4524780, duration_s: 900.0}
+  - {start_s: 4530654, duration_s: 900.0}
+  - {start_s: 4536528, duration_s: 900.0}
+  - {start_s: 4542402, duration_s: 900.0}
+  - {start_s: 4548276, duration_s: 900.0}
+  - {start_s: 4554150, duration_s: 900.0}
+  - {start_s: 4560024, duration_s: 900.0}
+  - {start_s: 4565898, duration_s: 900.0}
+  - {start_s: 4571772, duration_s: 900.0}
+  - {start_s: 4577646, duration_s: 900.0}
+  - {start_s: 4583520, duration_s: 900.0}
+  - {start_s: 4589394, duration_s: 900.0}
+  - {start_s: 4595268, duration_s: 900.0}
+  - {start_s: 4601142, duration_s: 900.0}
+  - {start_s: 4607016, duration_s: 900.0}
+  - {start_s: 4612890, duration_s: 900.0}
+  - {start_s: 4618764, duration_s: 900.0}
+  - {start_s: 4624638, duration_s: 900.0}
+  - {start_s: 4630512, duration_s: 900.0}
+  - {start_s: 4636386, duration_s: 900.0}
+  - {start_s: 4642260, duration_s: 900.0}
+  - {start_s: 4648134, duration_s: 900.0}
+  - {start_s: 4654008, duration_s: 900.0}
+  - {start_s: 4659882, duration_s: 900.0}
+  - {start_s: 4665756, duration_s: 900.0}
+  - {start_s: 4671630, duration_s: 900.0}
+  - {start_s: 4677504, duration_s: 900.0}
+  - {start_s: 4683378, duration_s: 900.0}
+  - {start_s: 4689252, duration_s: 900.0}
+  - {start_s: 4695126, duration_s: 900.0}
+  - {start_s: 4701000, duration_s: 900.0}
+  - {start_s: 4706874, duration_s: 900.0}
+  - {start_s: 4712748, duration_s: 900.0}
+  - {start_s: 4718622, duration_s: 900.0}
+  - {start_s: 4724496, duration_s: 900.0}
+  - {start_s: 4730370, duration_s: 900.0}
+  - {start_s: 4736244, duration_s: 900.0}
+  - {start_s: 4742118, duration_s: 900.0}
+  - {start_s: 4747992, duration_s: 900.0}
+  - {start_s: 4753866, duration_s: 900.0}
+  - {start_s: 4759740, duration_s: 900.0}
+  - {start_s: 4765614, duration_s: 900.0}
+  - {start_s: 4771488, duration_s: 900.0}
+  - {start_s: 4777362, duration_s: 900.0}
+  - {start_s: 4783236, duration_s: 900.0}
+  - {start_s: 4789110, duration_s: 900.0}
+  - {start_s: 4794984, duration_s: 900.0}
+  - {start_s: 4800858, duration_s: 900.0}
+  - {start_s: 4806732, duration_s: 900.0}
+  - {start_s: 4812606, duration_s: 900.0}
+  - {start_s: 4818480, duration_s: 900.0}
+  - {start_s: 4824354, duration_s: 900.0}
+  - {start_s: 4830228, duration_s: 900.0}
+  - {start_s: 4836102, duration_s: 900.0}
+  - {start_s: 4841976, duration_s: 900.0}
+  - {start_s: 4847850, duration_s: 900.0}
+  - {start_s: 4853724, duration_s: 900.0}
+  - {start_s: 4859598, duration_s: 900.0}
+  - {start_s: 4865472, duration_s: 900.0}
+  - {start_s: 4871346, duration_s: 900.0}
+  - {start_s: 4877220, duration_s: 900.0}
+  - {start_s: 4883094, duration_s: 900.0}
+  - {start_s: 4888968, duration_s: 900.0}
+  - {start_s: 4894842, duration_s: 900.0}
+  - {start_s: 4900716, duration_s: 900.0}
+  - {start_s: 4906590, duration_s: 900.0}
+  - {start_s: 4912464, duration_s: 900.0}
+  - {start_s: 4918338, duration_s: 900.0}
+  - {start_s: 4924212, duration_s: 900.0}
+  - {start_s: 4930086, duration_s: 900.0}
+  - {start_s: 4935960, duration_s: 900.0}
+  - {start_s: 4941834, duration_s: 900.0}
+  - {start_s: 4947708, duration_s: 900.0}
+  - {start_s: 4953582, duration_s: 900.0}
+  - {start_s: 4959456, duration_s: 900.0}
+  - {start_s: 4965330, duration_s: 900.0}
+  - {start_s: 4971204, duration_s: 900.0}
+  - {start_s: 4977078, duration_s: 900.0}
+  - {start_s: 4982952, duration_s: 900.0}
+  - {start_s: 4988826, duration_s: 900.0}
+  - {start_s: 4994700, duration_s: 900.0}
+  - {start_s: 5000574, duration_s: 900.0}
+  - {start_s: 5006448, duration_s: 900.0}
+  - {start_s: 5012322, duration_s: 900.0}
+  - {start_s: 5018196, duration_s: 900.0}
+  - {start_s: 5024070, duration_s: 900.0}
+  - {start_s: 5029944, duration_s: 900.0}
+  - {start_s: 5035818, duration_s: 900.0}
+  - {start_s: 5041692, duration_s: 900.0}
+  - {start_s: 5047566, duration_s: 900.0}
+  - {start_s: 5053440, duration_s: 900.0}
+  - {start_s: 5059314, duration_s: 900.0}
+  - {start_s: 5065188, duration_s: 900.0}
+  - {start_s: 5071062, duration_s: 900.0}
+  - {start_s: 5076936, duration_s: 900.0}
+  - {start_s: 5082810, duration_s: 900.0}
+  - {start_s: 5088684, duration_s: 900.0}
+  - {start_s: 5094558, duration_s: 900.0}
+  - {start_s: 5100432, duration_s: 900.0}
+  - {start_s: 5106306, duration_s: 900.0}
+  - {start_s: 5112180, duration_s: 900.0}
+  - {start_s: 5118054, duration_s: 900.0}
+  - {start_s: 5123928, duration_s: 900.0}
+  - {start_s: 5129802, duration_s: 900.0}
+  - {start_s: 5135676, duration_s: 900.0}
+  - {start_s: 5141550, duration_s: 900.0}
+  - {start_s: 5147424, duration_s: 900.0}
+  - {start_s: 5153298, duration_s: 900.0}
+  - {start_s: 5159172, duration_s: 900.0}
+  - {start_s: 5165046, duration_s: 900.0}
+  - {start_s: 5170920, duration_s: 900.0}
+  - {start_s: 5176794, duration_s: 900.0}
+  - {start_s: 5182668, duration_s: 900.0}
+  - {start_s: 5188542, duration_s: 900.0}
+  - {start_s: 5194416, duration_s: 900.0}
+  - {start_s: 5200290, duration_s: 900.0}
+  - {start_s: 5206164, duration_s: 900.0}
+  - {start_s: 5212038, duration_s: 900.0}
+  - {start_s: 5217912, duration_s: 900.0}
+  - {start_s: 5223786, duration_s: 900.0}
+  - {start_s: 5229660, duration_s: 900.0}
+  - {start_s: 5235534, duration_s: 900.0}
+  - {start_s: 5241408, duration_s: 900.0}
+  - {start_s: 5247282, duration_s: 900.0}
+  - {start_s: 5253156, duration_s: 900.0}
+  - {start_s: 5259030, duration_s: 900.0}
+  - {start_s: 5264904, duration_s: 900.0}
+  - {start_s: 5270778, duration_s: 900.0}
+  - {start_s: 5276652, duration_s: 900.0}
+  - {start_s: 5282526, duration_s: 900.0}
+  - {start_s: 5288400, duration_s: 900.0}
+  - {start_s: 5294274, duration_s: 900.0}
+  - {start_s: 5300148, duration_s: 900.0}
+  - {start_s: 5306022, duration_s: 900.0}
+  - {start_s: 5311896, duration_s: 900.0}
+  - {start_s: 5317770, duration_s: 900.0}
+  - {start_s: 5323644, duration_s: 900.0}
+  - {start_s: 5329518, duration_s: 900.0}
+  - {start_s: 5335392, duration_s: 900.0}
+  - {start_s: 5341266, duration_s: 900.0}
+  - {start_s: 5347140, duration_s: 900.0}
+  - {start_s: 5353014, duration_s: 900.0}
+  - {start_s: 5358888, duration_s: 900.0}
+  - {start_s: 5364762, duration_s: 900.0}
+  - {start_s: 5370636, duration_s: 900.0}
+  - {start_s: 5376510, duration_s: 900.0}
+  - {start_s: 5382384, duration_s: 900.0}
+  - {start_s: 5388258, duration_s: 900.0}
+  - {start_s: 5394132, duration_s: 900.0}
+  - {start_s: 5400006, duration_s: 900.0}
+  - {start_s: 5405880, duration_s: 900.0}
+  - {start_s: 5411754, duration_s: 900.0}
+  - {start_s: 5417628, duration_s: 900.0}
+  - {start_s: 5423502, duration_s: 900.0}
+  - {start_s: 5429376, duration_s: 900.0}
+  - {start_s: 5435250, duration_s: 900.0}
+  - {start_s: 5441124, duration_s: 900.0}
+  - {start_s: 5446998, duration_s: 900.0}
+  - {start_s: 5452872, duration_s: 900.0}
+  - {start_s: 5458746, duration_s: 900.0}
+  - {start_s: 5464620, duration_s: 900.0}
+  - {start_s: 5470494, duration_s: 900.0}
+  - {start_s: 5476368, duration_s: 900.0}
+  - {start_s: 5482242, duration_s: 900.0}
+  - {start_s: 5488116, duration_s: 900.0}
+  - {start_s: 5493990, duration_s: 900.0}
+  - {start_s: 5499864, duration_s: 900.0}
+  - {start_s: 5505738, duration_s: 900.0}
+  - {start_s: 5511612, duration_s: 900.0}
+  - {start_s: 5517486, duration_s: 900.0}
+  - {start_s: 5523360, duration_s: 900.0}
+  - {start_s: 5529234, duration_s: 900.0}
+  - {start_s: 5535108, duration_s: 900.0}
+  - {start_s: 5540982, duration_s: 900.0}
+  - {start_s: 5546856, duration_s: 900.0}
+  - {start_s: 5552730, duration_s: 900.0}
+  - {start_s: 5558604, duration_s: 900.0}
+  - {start_s: 5564478, duration_s: 900.0}
+  - {start_s: 5570352, duration_s: 900.0}
+  - {start_s: 5576226, duration_s: 900.0}
+  - {start_s: 5582100, duration_s: 900.0}
+  - {start_s: 5587974, duration_s: 900.0}
+  - {start_s: 5593848, duration_s: 900.0}
+  - {start_s: 5599722, duration_s: 900.0}
+  - {start_s: 5605596, duration_s: 900.0}
+  - {start_s: 5611470, duration_s: 900.0}
+  - {start_s: 5617344, duration_s: 900.0}
+  - {start_s: 5623218, duration_s: 900.0}
+  - {start_s: 5629092, duration_s: 900.0}
+  - {start_s: 5634966, duration_s: 900.0}
+  - {start_s: 5640840, duration_s: 900.0}
+  - {start_s: 5646714, duration_s: 900.0}
+  - {start_s: 5652588, duration_s: 900.0}
+  - {start_s: 5658462, duration_s: 900.0}
+  - {start_s: 5664336, duration_s: 900.0}
+  - {start_s: 5670210, duration_s: 900.0}
+  - {start_s: 5676084, duration_s: 900.0}
+  - {start_s: 5681958, duration_s: 900.0}
+  - {start_s: 5687832, duration_s: 900.0}
+  - {start_s: 5693706, duration_s: 900.0}
+  - {start_s: 5699580, duration_s: 900.0}
+  - {start_s: 5705454, duration_s: 900.0}
+  - {start_s: 5711328, duration_s: 900.0}
+  - {start_s: 5717202, duration_s: 900.0}
+  - {start_s: 5723076, duration_s: 900.0}
+  - {start_s: 5728950, duration_s: 900.0}
+  - {start_s: 5734824, duration_s: 900.0}
+  - {start_s: 5740698, duration_s: 900.0}
+  - {start_s: 5746572, duration_s: 900.0}
+  - {start_s: 5752446, duration_s: 900.0}
+  - {start_s: 5758320, duration_s: 900.0}
+  - {start_s: 5764194, duration_s: 900.0}
+  - {start_s: 5770068, duration_s: 900.0}
+  - {start_s: 5775942, duration_s: 900.0}
+  - {start_s: 5781816, duration_s: 900.0}
+  - {start_s: 5787690, duration_s: 900.0}
+  - {start_s: 5793564, duration_s: 900.0}
+  - {start_s: 5799438, duration_s: 900.0}
+  - {start_s: 5805312, duration_s: 900.0}
+  - {start_s: 5811186, duration_s: 900.0}
+  - {start_s: 5817060, duration_s: 900.0}
+  - {start_s: 5822934, duration_s: 900.0}
+  - {start_s: 5828808, duration_s: 900.0}
+  - {start_s: 5834682, duration_s: 900.0}
+  - {start_s: 5840556, duration_s: 900.0}
+  - {start_s: 5846430, duration_s: 900.0}
+  - {start_s: 5852304, duration_s: 900.0}
+  - {start_s: 5858178, duration_s: 900.0}
+  - {start_s: 5864052, duration_s: 900.0}
+  - {start_s: 5869926, duration_s: 900.0}
+  - {start_s: 5875800, duration_s: 900.0}
+  - {start_s: 5881674, duration_s: 900.0}
+  - {start_s: 5887548, duration_s: 900.0}
+  - {start_s: 5893422, duration_s: 900.0}
+  - {start_s: 5899296, duration_s: 900.0}
+  - {start_s: 5905170, duration_s: 900.0}
+  - {start_s: 5911044, duration_s: 900.0}
+  - {start_s: 5916918, duration_s: 900.0}
+  - {start_s: 5922792, duration_s: 900.0}
+  - {start_s: 5928666, duration_s: 900.0}
+  - {start_s: 5934540, duration_s: 900.0}
+  - {start_s: 5940414, duration_s: 900.0}
+  - {start_s: 5946288, duration_s: 900.0}
+  - {start_s: 5952162, duration_s: 900.0}
+  - {start_s: 5958036, duration_s: 900.0}
+  - {start_s: 5963910, duration_s: 900.0}
+  - {start_s: 5969784, duration_s: 900.0}
+  - {start_s: 5975658, duration_s: 900.0}
+  - {start_s: 5981532, duration_s: 900.0}
+  - {start_s: 5987406, duration_s: 900.0}
+  - {start_s: 5993280, duration_s: 900.0}
+  - {start_s: 5999154, duration_s: 900.0}
+  - {start_s: 6005028, duration_s: 900.0}
+  - {start_s: 6010902, duration_s: 900.0}
+  - {start_s: 6016776, duration_s: 900.0}
+  - {start_s: 6022650, duration_s: 900.0}
+  - {start_s: 6028524, duration_s: 900.0}
+  - {start_s: 6034398, duration_s: 900.0}
+  - {start_s: 6040272, duration_s: 900.0}
+  - {start_s: 6046146, duration_s: 900.0}
+  - {start_s: 6052020, duration_s: 900.0}
+  - {start_s: 6057894, duration_s: 900.0}
+  - {start_s: 6063768, duration_s: 900.0}
+  - {start_s: 6069642, duration_s: 900.0}
+  - {start_s: 6075516, duration_s: 900.0}
+  - {start_s: 6081390, duration_s: 900.0}
+  - {start_s: 6087264, duration_s: 900.0}
+  - {start_s: 6093138, duration_s: 900.0}
+  - {start_s: 6099012, duration_s: 900.0}
+  - {start_s: 6104886, duration_s: 900.0}
+  - {start_s: 6110760, duration_s: 900.0}
+  - {start_s: 6116634, duration_s: 900.0}
+  - {start_s: 6122508, duration_s: 900.0}
+  - {start_s: 6128382, duration_s: 900.0}
+  - {start_s: 6134256, duration_s: 900.0}
+  - {start_s: 6140130, duration_s: 900.0}
+  - {start_s: 6146004, duration_s: 900.0}
+  - {start_s: 6151878, duration_s: 900.0}
+  - {start_s: 6157752, duration_s: 900.0}
+  - {start_s: 6163626, duration_s: 900.0}
+  - {start_s: 6169500, duration_s: 900.0}
+  - {start_s: 6175374, duration_s: 900.0}
+  - {start_s: 6181248, duration_s: 900.0}
+  - {start_s: 6187122, duration_s: 900.0}
+  - {start_s: 6192996, duration_s: 900.0}
+  - {start_s: 6198870, duration_s: 900.0}
+  - {start_s: 6204744, duration_s: 900.0}
+  - {start_s: 6210618, duration_s: 900.0}
+  - {start_s: 6216492, duration_s: 900.0}
+  - {start_s: 6222366, duration_s: 900.0}
+  - {start_s: 6228240, duration_s: 900.0}
+  - {start_s: 6234114, duration_s: 900.0}
+  - {start_s: 6239988, duration_s: 900.0}
+  - {start_s: 6245862, duration_s: 900.0}
+  - {start_s: 6251736, duration_s: 900.0}
+  - {start_s: 6257610, duration_s: 900.0}
+  - {start_s: 6263484, duration_s: 900.0}
+  - {start_s: 6269358, duration_s: 900.0}
+  - {start_s: 6275232, duration_s: 900.0}
+  - {start_s: 6281106, duration_s: 900.0}
+  - {start_s: 6286980, duration_s: 900.0}
+  - {start_s: 6292854, duration_s: 900.0}
+  - {start_s: 6298728, duration_s: 900.0}
+  - {start_s: 6304602, duration_s: 900.0}
+  - {start_s: 6310476, duration_s: 900.0}
+  - {start_s: 6316350, duration_s: 900.0}
+  - {start_s: 6322224, duration_s: 900.0}
+  - {start_s: 6328098, duration_s: 900.0}
+  - {start_s: 6333972, duration_s: 900.0}
+  - {start_s: 6339846, duration_s: 900.0}
+  - {start_s: 6345720, duration_s: 900.0}
+  - {start_s: 6351594, duration_s: 900.0}
+  - {start_s: 6357468, duration_s: 900.0}
+  - {start_s: 6363342, duration_s: 900.0}
+  - {start_s: 6369216, duration_s: 900.0}
+  - {start_s: 6375090, duration_s: 900.0}
+  - {start_s: 6380964, duration_s: 900.0}
+  - {start_s: 6386838, duration_s: 900.0}
+  - {start_s: 6392712, duration_s: 900.0}
+  - {start_s: 6398586, duration_s: 900.0}
+  - {start_s: 6404460, duration_s: 900.0}
+  - {start_s: 6410334, duration_s: 900.0}
+  - {start_s: 6416208, duration_s: 900.0}
+  - {start_s: 6422082, duration_s: 900.0}
+  - {start_s: 6427956, duration_s: 900.0}
+  - {start_s: 6433830, duration_s: 900.0}
+  - {start_s: 6439704, duration_s: 900.0}
+  - {start_s: 6445578, duration_s: 900.0}
+  - {start_s: 6451452, duration_s: 900.0}
+  - {start_s: 6457326, duration_s: 900.0}
+  - {start_s: 6463200, duration_s: 900.0}
+  - {start_s: 6469074, duration_s: 900.0}
+  - {start_s: 6474948, duration_s: 900.0}
+  - {start_s: 6480822, duration_s: 900.0}
+  - {start_s: 6486696, duration_s: 900.0}
+  - {start_s: 6492570, duration_s: 900.0}
+  - {start_s: 6498444, duration_s: 900.0}
+  - {start_s: 6504318, duration_s: 900.0}
+  - {start_s: 6510192, duration_s: 900.0}
+  - {start_s: 6516066, duration_s: 900.0}
+  - {start_s: 6521940, duration_s: 900.0}
+  - {start_s: 6527814, duration_s: 900.0}
+  - {start_s: 6533688, duration_s: 900.0}
+  - {start_s: 6539562, duration_s: 900.0}
+  - {start_s: 6545436, duration_s: 900.0}
+  - {start_s: 6551310, duration_s: 900.0}
+  - {start_s: 6557184, duration_s: 900.0}
+  - {start_s: 6563058, duration_s: 900.0}
+  - {start_s: 6568932, duration_s: 900.0}
+  - {start_s: 6574806, duration_s: 900.0}
+  - {start_s: 6580680, duration_s: 900.0}
+  - {start_s: 6586554, duration_s: 900.0}
+  - {start_s: 6592428, duration_s: 900.0}
+  - {start_s: 6598302, duration_s: 900.0}
+  - {start_s: 6604176, duration_s: 900.0}
+  - {start_s: 6610050, duration_s: 900.0}
+  - {start_s: 6615924, duration_s: 900.0}
+  - {start_s: 6621798, duration_s: 900.0}
+  - {start_s: 6627672, duration_s: 900.0}
+  - {start_s: 6633546, duration_s: 900.0}
+  - {start_s: 6639420, duration_s: 900.0}
+  - {start_s: 6645294, duration_s: 900.0}
+  - {start_s: 6651168, duration_s: 900.0}
+  - {start_s: 6657042, duration_s: 900.0}
+  - {start_s: 6662916, duration_s: 900.0}
+  - {start_s: 6668790, duration_s: 900.0}
+  - {start_s: 6674664, duration_s: 900.0}
+  - {start_s: 6680538, duration_s: 900.0}
+  - {start_s: 6686412, duration_s: 900.0}
+  - {start_s: 6692286, duration_s: 900.0}
+  - {start_s: 6698160, duration_s: 900.0}
+  - {start_s: 6704034, duration_s: 900.0}
+  - {start_s: 6709908, duration_s: 900.0}
+  - {start_s: 6715782, duration_s: 900.0}
+  - {start_s: 6721656, duration_s: 900.0}
+  - {start_s: 6727530, duration_s: 900.0}
+  - {start_s: 6733404, duration_s: 900.0}
+  - {start_s: 6739278, duration_s: 900.0}
+  - {start_s: 6745152, duration_s: 900.0}
+  - {start_s: 6751026, duration_s: 900.0}
+  - {start_s: 6756900, duration_s: 900.0}
+  - {start_s: 6762774, duration_s: 900.0}
+  - {start_s: 6768648, duration_s: 900.0}
+  - {start_s: 6774522, duration_s: 900.0}
+  - {start_s: 6780396, duration_s: 900.0}
+  - {start_s: 6786270, duration_s: 900.0}
+  - {start_s: 6792144, duration_s: 900.0}
+  - {start_s: 6798018, duration_s: 900.0}
+  - {start_s: 6803892, duration_s: 900.0}
+  - {start_s: 6809766, duration_s: 900.0}
+  - {start_s: 6815640, duration_s: 900.0}
+  - {start_s: 6821514, duration_s: 900.0}
+  - {start_s: 6827388, duration_s: 900.0}
+  - {start_s: 6833262, duration_s: 900.0}
+  - {start_s: 6839136, duration_s: 900.0}
+  - {start_s: 6845010, duration_s: 900.0}
+  - {start_s: 6850884, duration_s: 900.0}
+  - {start_s: 6856758, duration_s: 900.0}
+  - {start_s: 6862632, duration_s: 900.0}
+  - {start_s: 6868506, duration_s: 900.0}
+  - {start_s: 6874380, duration_s: 900.0}
+  - {start_s: 6880254, duration_s: 900.0}
+  - {start_s: 6886128, duration_s: 900.0}
+  - {start_s: 6892002, duration_s: 900.0}
+  - {start_s: 6897876, duration_s: 900.0}
+  - {start_s: 6903750, duration_s: 900.0}
+  - {start_s: 6909624, duration_s: 900.0}
+  - {start_s: 6915498, duration_s: 900.0}
+  - {start_s: 6921372, duration_s: 900.0}
+  - {start_s: 6927246, duration_s: 900.0}
+  - {start_s: 6933120, duration_s: 900.0}
+  - {start_s: 6938994, duration_s: 900.0}
+  - {start_s: 6944868, duration_s: 900.0}
+  - {start_s: 6950742, duration_s: 900.0}
+  - {start_s: 6956616, duration_s: 900.0}
+  - {start_s: 6962490, duration_s: 900.0}
+  - {start_s: 6968364, duration_s: 900.0}
+  - {start_s: 6974238, duration_s: 900.0}
+  - {start_s: 6980112, duration_s: 900.0}
+  - {start_s: 6985986, duration_s: 900.0}
+  - {start_s: 6991860, duration_s: 900.0}
+  - {start_s: 6997734, duration_s: 900.0}
+  - {start_s: 7003608, duration_s: 900.0}
+  - {start_s: 7009482, duration_s: 900.0}
+  - {start_s: 7015356, duration_s: 900.0}
+  - {start_s: 7021230, duration_s: 900.0}
+  - {start_s: 7027104, duration_s: 900.0}
+  - {start_s: 7032978, duration_s: 900.0}
+  - {start_s: 7038852, duration_s: 900.0}
+  - {start_s: 7044726, duration_s: 900.0}
+  - {start_s: 7050600, duration_s: 900.0}
+  - {start_s: 7056474, duration_s: 900.0}
+  - {start_s: 7062348, duration_s: 900.0}
+  - {start_s: 7068222, duration_s: 900.0}
+  - {start_s: 7074096, duration_s: 900.0}
+  - {start_s: 7079970, duration_s: 900.0}
+  - {start_s: 7085844, duration_s: 900.0}
+  - {start_s: 7091718, duration_s: 900.0}
+  - {start_s: 7097592, duration_s: 900.0}
+  - {start_s: 7103466, duration_s: 900.0}
+  - {start_s: 7109340, duration_s: 900.0}
+  - {start_s: 7115214, duration_s: 900.0}
+  - {start_s: 7121088, duration_s: 900.0}
+  - {start_s: 7126962, duration_s: 900.0}
+  - {start_s: 7132836, duration_s: 900.0}
+  - {start_s: 7138710, duration_s: 900.0}
+  - {start_s: 7144584, duration_s: 900.0}
+  - {start_s: 7150458, duration_s: 900.0}
+  - {start_s: 7156332, duration_s: 900.0}
+  - {start_s: 7162206, duration_s: 900.0}
+  - {start_s: 7168080, duration_s: 900.0}
+  - {start_s: 7173954, duration_s: 900.0}
+  - {start_s: 7179828, duration_s: 900.0}
+  - {start_s: 7185702, duration_s: 900.0}
+  - {start_s: 7191576, duration_s: 900.0}
+  - {start_s: 7197450, duration_s: 900.0}
+  - {start_s: 7203324, duration_s: 900.0}
+  - {start_s: 7209198, duration_s: 900.0}
+  - {start_s: 7215072, duration_s: 900.0}
+  - {start_s: 7220946, duration_s: 900.0}
+  - {start_s: 7226820, duration_s: 900.0}
+  - {start_s: 7232694, duration_s: 900.0}
+  - {start_s: 7238568, duration_s: 900.0}
+  - {start_s: 7244442, duration_s: 900.0}
+  - {start_s: 7250316, duration_s: 900.0}
+  - {start_s: 7256190, duration_s: 900.0}
+  - {start_s: 7262064, duration_s: 900.0}
+  - {start_s: 7267938, duration_s: 900.0}
+  - {start_s: 7273812, duration_s: 900.0}
+  - {start_s: 7279686, duration_s: 900.0}
+  - {start_s: 7285560, duration_s: 900.0}
+  - {start_s: 7291434, duration_s: 900.0}
+  - {start_s: 7297308, duration_s: 900.0}
+  - {start_s: 7303182, duration_s: 900.0}
+  - {start_s: 7309056, duration_s: 900.0}
+  - {start_s: 7314930, duration_s: 900.0}
+  - {start_s: 7320804, duration_s: 900.0}
+  - {start_s: 7326678, duration_s: 900.0}
+  - {start_s: 7332552, duration_s: 900.0}
+  - {start_s: 7338426, duration_s: 900.0}
+  - {start_s: 7344300, duration_s: 900.0}
+  - {start_s: 7350174, duration_s: 900.0}
+  - {start_s: 7356048, duration_s: 900.0}
+  - {start_s: 7361922, duration_s: 900.0}
+  - {start_s: 7367796, duration_s: 900.0}
+  - {start_s: 7373670, duration_s: 900.0}
+  - {start_s: 7379544, duration_s: 900.0}
+  - {start_s: 7385418, duration_s: 900.0}
+  - {start_s: 7391292, duration_s: 900.0}
+  - {start_s: 7397166, duration_s: 900.0}
+  - {start_s: 7403040, duration_s: 900.0}
+  - {start_s: 7408914, duration_s: 900.0}
+  - {start_s: 7414788, duration_s: 900.0}
+  - {start_s: 7420662, duration_s: 900.0}
+  - {start_s: 7426536, duration_s: 900.0}
+  - {start_s: 7432410, duration_s: 900.0}
+  - {start_s: 7438284, duration_s: 900.0}
+  - {start_s: 7444158, duration_s: 900.0}
+  - {start_s: 7450032, duration_s: 900.0}
+  - {start_s: 7455906, duration_s: 900.0}
+  - {start_s: 7461780, duration_s: 900.0}
+  - {start_s: 7467654, duration_s: 900.0}
+  - {start_s: 7473528, duration_s: 900.0}
+  - {start_s: 7479402, duration_s: 900.0}
+  - {start_s: 7485276, duration_s: 900.0}
+  - {start_s: 7491150, duration_s: 900.0}
+  - {start_s: 7497024, duration_s: 900.0}
+  - {start_s: 7502898, duration_s: 900.0}
+  - {start_s: 7508772, duration_s: 900.0}
+  - {start_s: 7514646, duration_s: 900.0}
+  - {start_s: 7520520, duration_s: 900.0}
+  - {start_s: 7526394, duration_s: 900.0}
+  - {start_s: 7532268, duration_s: 900.0}
+  - {start_s: 7538142, duration_s: 900.0}
+  - {start_s: 7544016, duration_s: 900.0}
+  - {start_s: 7549890, duration_s: 900.0}
+  - {start_s: 7555764, duration_s: 900.0}
+  - {start_s: 7561638, duration_s: 900.0}
+  - {start_s: 7567512, duration_s: 900.0}
+  - {start_s: 7573386, duration_s: 900.0}
+  - {start_s: 7579260, duration_s: 900.0}
+  - {start_s: 7585134, duration_s: 900.0}
+  - {start_s: 7591008, duration_s: 900.0}
+  - {start_s: 7596882, duration_s: 900.0}
+  - {start_s: 7602756, duration_s: 900.0}
+  - {start_s: 7608630, duration_s: 900.0}
+  - {start_s: 7614504, duration_s: 900.0}
+  - {start_s: 7620378, duration_s: 900.0}
+  - {start_s: 7626252, duration_s: 900.0}
+  - {start_s: 7632126, duration_s: 900.0}
+  - {start_s: 7638000, duration_s: 900.0}
+  - {start_s: 7643874, duration_s: 900.0}
+  - {start_s: 7649748, duration_s: 900.0}
+  - {start_s: 7655622, duration_s: 900.0}
+  - {start_s: 7661496, duration_s: 900.0}
+  - {start_s: 7667370, duration_s: 900.0}
+  - {start_s: 7673244, duration_s: 900.0}
+  - {start_s: 7679118, duration_s: 900.0}
+  - {start_s: 7684992, duration_s: 900.0}
+  - {start_s: 7690866, duration_s: 900.0}
+  - {start_s: 7696740, duration_s: 900.0}
+  - {start_s: 7702614, duration_s: 900.0}
+  - {start_s: 7708488, duration_s: 900.0}
+  - {start_s: 7714362, duration_s: 900.0}
+  - {start_s: 7720236, duration_s: 900.0}
+  - {start_s: 7726110, duration_s: 900.0}
+  - {start_s: 7731984, duration_s: 900.0}
+  - {start_s: 7737858, duration_s: 900.0}
+  - {start_s: 7743732, duration_s: 900.0}
+  - {start_s: 7749606, duration_s: 900.0}
+  - {start_s: 7755480, duration_s: 900.0}
+  - {start_s: 7761354, duration_s: 900.0}
+  - {start_s: 7767228, duration_s: 900.0}
+  - {start_s: 7773102, duration_s: 900.0}
+  - {start_s: 7778976, duration_s: 900.0}
+  - {start_s: 7784850, duration_s: 900.0}
+  - {start_s: 7790724, duration_s: 900.0}
+  - {start_s: 7796598, duration_s: 900.0}
+  - {start_s: 7802472, duration_s: 900.0}
+  - {start_s: 7808346, duration_s: 900.0}
+  - {start_s: 7814220, duration_s: 900.0}
+  - {start_s: 7820094, duration_s: 900.0}
+  - {start_s: 7825968, duration_s: 900.0}
+  - {start_s: 7831842, duration_s: 900.0}
+  - {start_s: 7837716, duration_s: 900.0}
+  - {start_s: 7843590, duration_s: 900.0}
+  - {start_s: 7849464, duration_s: 900.0}
+  - {start_s: 7855338, duration_s: 900.0}
+  - {start_s: 7861212, duration_s: 900.0}
+  - {start_s: 7867086, duration_s: 900.0}
+  - {start_s: 7872960, duration_s: 900.0}
+  - {start_s: 7878834, duration_s: 900.0}
+  - {start_s: 7884708, duration_s: 900.0}
+  - {start_s: 7890582, duration_s: 900.0}
+  - {start_s: 7896456, duration_s: 900.0}
+  - {start_s: 7902330, duration_s: 900.0}
+  - {start_s: 7908204, duration_s: 900.0}
+  - {start_s: 7914078, duration_s: 900.0}
+  - {start_s: 7919952, duration_s: 900.0}
+  - {start_s: 7925826, duration_s: 900.0}
+  - {start_s: 7931700, duration_s: 900.0}
+  - {start_s: 7937574, duration_s: 900.0}
+  - {start_s: 7943448, duration_s: 900.0}
+  - {start_s: 7949322, duration_s: 900.0}
+  - {start_s: 7955196, duration_s: 900.0}
+  - {start_s: 7961070, duration_s: 900.0}
+  - {start_s: 7966944, duration_s: 900.0}
+  - {start_s: 7972818, duration_s: 900.0}
+  - {start_s: 7978692, duration_s: 900.0}
+  - {start_s: 7984566, duration_s: 900.0}
+  - {start_s: 7990440, duration_s: 900.0}
+  - {start_s: 7996314, duration_s: 900.0}
+  - {start_s: 8002188, duration_s: 900.0}
+  - {start_s: 8008062, duration_s: 900.0}
+  - {start_s: 8013936, duration_s: 900.0}
+  - {start_s: 8019810, duration_s: 900.0}
+  - {start_s: 8025684, duration_s: 900.0}
+  - {start_s: 8031558, duration_s: 900.0}
+  - {start_s: 8037432, duration_s: 900.0}
+  - {start_s: 8043306, duration_s: 900.0}
+  - {start_s: 8049180, duration_s: 900.0}
+  - {start_s: 8055054, duration_s: 900.0}
+  - {start_s: 8060928, duration_s: 900.0}
+  - {start_s: 8066802, duration_s: 900.0}
+  - {start_s: 8072676, duration_s: 900.0}
+  - {start_s: 8078550, duration_s: 900.0}
+  - {start_s: 8084424, duration_s: 900.0}
+  - {start_s: 8090298, duration_s: 900.0}
+  - {start_s: 8096172, duration_s: 900.0}
+  - {start_s: 8102046, duration_s: 900.0}
+  - {start_s: 8107920, duration_s: 900.0}
+  - {start_s: 8113794, duration_s: 900.0}
+  - {start_s: 8119668, duration_s: 900.0}
+  - {start_s: 8125542, duration_s: 900.0}
+  - {start_s: 8131416, duration_s: 900.0}
+  - {start_s: 8137290, duration_s: 900.0}
+  - {start_s: 8143164, duration_s: 900.0}
+  - {start_s: 8149038, duration_s: 900.0}
+  - {start_s: 8154912, duration_s: 900.0}
+  - {start_s: 8160786, duration_s: 900.0}
+  - {start_s: 8166660, duration_s: 900.0}
+  - {start_s: 8172534, duration_s: 900.0}
+  - {start_s: 8178408, duration_s: 900.0}
+  - {start_s: 8184282, duration_s: 900.0}
+  - {start_s: 8190156, duration_s: 900.0}
+  - {start_s: 8196030, duration_s: 900.0}
+  - {start_s: 8201904, duration_s: 900.0}
+  - {start_s: 8207778, duration_s: 900.0}
+  - {start_s: 8213652, duration_s: 900.0}
+  - {start_s: 8219526, duration_s: 900.0}
+  - {start_s: 8225400, duration_s: 900.0}
+  - {start_s: 8231274, duration_s: 900.0}
+  - {start_s: 8237148, duration_s: 900.0}
+  - {start_s: 8243022, duration_s: 900.0}
+  - {start_s: 8248896, duration_s: 900.0}
+  - {start_s: 8254770, duration_s: 900.0}
+  - {start_s: 8260644, duration_s: 900.0}
+  - {start_s: 8266518, duration_s: 900.0}
+  - {start_s: 8272392, duration_s: 900.0}
+  - {start_s: 8278266, duration_s: 900.0}
+  - {start_s: 8284140, duration_s: 900.0}
+  - {start_s: 8290014, duration_s: 900.0}
+  - {start_s: 8295888, duration_s: 900.0}
+  - {start_s: 8301762, duration_s: 900.0}
+  - {start_s: 8307636, duration_s: 900.0}
+  - {start_s: 8313510, duration_s: 900.0}
+  - {start_s: 8319384, duration_s: 900.0}
+  - {start_s: 8325258, duration_s: 900.0}
+  - {start_s: 8331132, duration_s: 900.0}
+  - {start_s: 8337006, duration_s: 900.0}
+  - {start_s: 8342880, duration_s: 900.0}
+  - {start_s: 8348754, duration_s: 900.0}
+  - {start_s: 8354628, duration_s: 900.0}
+  - {start_s: 8360502, duration_s: 900.0}
+  - {start_s: 8366376, duration_s: 900.0}
+  - {start_s: 8372250, duration_s: 900.0}
+  - {start_s: 8378124, duration_s: 900.0}
+  - {start_s: 8383998, duration_s: 900.0}
+  - {start_s: 8389872, duration_s: 900.0}
+  - {start_s: 8395746, duration_s: 900.0}
+  - {start_s: 8401620, duration_s: 900.0}
+  - {start_s: 8407494, duration_s: 900.0}
+  - {start_s: 8413368, duration_s: 900.0}
+  - {start_s: 8419242, duration_s: 900.0}
+  - {start_s: 8425116, duration_s: 900.0}
+  - {start_s: 8430990, duration_s: 900.0}
+  - {start_s: 8436864, duration_s: 900.0}
+  - {start_s: 8442738, duration_s: 900.0}
+  - {start_s: 8448612, duration_s: 900.0}
+  - {start_s: 8454486, duration_s: 900.0}
+  - {start_s: 8460360, duration_s: 900.0}
+  - {start_s: 8466234, duration_s: 900.0}
+  - {start_s: 8472108, duration_s: 900.0}
+  - {start_s: 8477982, duration_s: 900.0}
+  - {start_s: 8483856, duration_s: 900.0}
+  - {start_s: 8489730, duration_s: 900.0}
+  - {start_s: 8495604, duration_s: 900.0}
+  - {start_s: 8501478, duration_s: 900.0}
+  - {start_s: 8507352, duration_s: 900.0}
+  - {start_s: 8513226, duration_s: 900.0}
+  - {start_s: 8519100, duration_s: 900.0}
+  - {start_s: 8524974, duration_s: 900.0}
+  - {start_s: 8530848, duration_s: 900.0}
+  - {start_s: 8536722, duration_s: 900.0}
+  - {start_s: 8542596, duration_s: 900.0}
+  - {start_s: 8548470, duration_s: 900.0}
+  - {start_s: 8554344, duration_s: 900.0}
+  - {start_s: 8560218, duration_s: 900.0}
+  - {start_s: 8566092, duration_s: 900.0}
+  - {start_s: 8571966, duration_s: 900.0}
+  - {start_s: 8577840, duration_s: 900.0}
+  - {start_s: 8583714, duration_s: 900.0}
+  - {start_s: 8589588, duration_s: 900.0}
+  - {start_s: 8595462, duration_s: 900.0}
+  - {start_s: 8601336, duration_s: 900.0}
+  - {start_s: 8607210, duration_s: 900.0}
+  - {start_s: 8613084, duration_s: 900.0}
+  - {start_s: 8618958, duration_s: 900.0}
+  - {start_s: 8624832, duration_s: 900.0}
+  - {start_s: 8630706, duration_s: 900.0}
+  - {start_s: 8636580, duration_s: 900.0}
+
+environment:
+  orbit:
+    # BRITE-Toronto's own orbit (NORAD 40020, 2025-05-13 epoch, 685 km, 97.9 deg, 97.9 min). At
+    # the epoch beta = -36.4 deg: the run starts in an eclipse (688 s left of it), then one
+    # 32 min eclipse per orbit (from t = 4643 s); over 100 days the beta angle moves with the
+    # seasons and the eclipses with it.
+    tle_name: BRITE-TORONTO
+    # Raised deliberately from the default 30 days: the run reaches 100 days past the element
+    # epoch. SGP4 from one LEO element set drifts a few km a day along track (adcs.environment.
+    # orbit), growing with time as drag's error accumulates: by day 100 the position may be off
+    # by a few hundred km along track, so eclipse and observation timing drift by tens of
+    # seconds to minutes against the real BRITE-Toronto. The attitude requirements do not
+    # depend on where along the orbit the spacecraft is, only on the environment being one a
+    # 685 km sun-synchronous orbit sees: read the run as a representative orbit, not a forecast.
+    max_days_from_epoch: 101
+  shadow: {model: conical}
+  disturbances:
+    # Defaults sized for the GNB bus (adcs/config/environment_schema.py states each):
+    # a 0.20 m cube, geometric centre [5, 3, 2] mm from the centre of mass, Cd 2.2,
+    # reflectivities 0.1 specular / 0.1 diffuse, residual dipole 1e-3 A m^2 per axis.
+    gravity_gradient: {enabled: true}
+    aero: {enabled: true}
+    srp: {enabled: true}
+    magnetic: {enabled: true}
+
+simulation:
+  duration_s: 8640000     # 100 days
+  step_s: 0.1             # RK4 substep inside each 1 s control frame
+  seed: 1
+  # One day a segment: 86,401 samples, about 60 MB of record and channels in memory and
+  # one Parquet file with a checkpoint; a killed run resumes at its last complete day.
+  stream: {segment_s: 86400}
+
+requirements:
+  - file: ../requirements/brite.yaml
+    ids: [AC.10, AC.12, DET-BRITE]

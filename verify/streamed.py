@@ -1,0 +1,276 @@
+"""Requirements on a streamed run (adcs.stream), evaluated from its files a piece at a time, so
+memory holds one orbit's (or one segment's) samples of the channels a requirement reads.
+
+The same windows, segments and metrics as the in-memory evaluation (verify.evaluate), read
+differently:
+
+- ``per_orbit`` scopes and trigger response windows (``upon`` with ``for``): each orbit or
+  window is read on its own and judged exactly as the in-memory evaluation judges it (the
+  metric sees the same samples in the same order): the same value and margin, bit for bit.
+  Every metric but ``settling_time``, whose window runs on to the next command change, past
+  the orbit.
+- whole-run scopes: ``max`` and ``min`` (the extreme of the segments' extremes, exact), ``mean``,
+  ``rms`` and ``fraction_within`` without a trigger, pooled from each segment's value and
+  number of samples (sum n_i m_i / sum n_i, and the mean square for rms): equal to the
+  in-memory value up to the order of the float sums (relative 1e-15).
+- the orbit period: vis-viva 1/a summed segment by segment (verify.windows), equal to the
+  in-memory mean up to the order of its sums: the orbits' bounds move by ~1e-12 s, far inside
+  the 1e-9 s tolerance of sample times.
+
+Not supported on a streamed run (bad input, found before it flies; :func:`problems`):
+``settling_time``; ``percentile``, ``lock_duration``, ``stability`` and ``at_events`` over a
+whole-run scope (they need the whole series at once: give them a ``per_orbit`` scope); limits
+measured from the run (``from: orbit_period``). Streamed runs write no plots and no findings
+(both need the whole series).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from adcs.signals import Signals
+from verify.evaluate import diverged_note, gap_count, judge, make_verdict, select, unit_problem
+from verify.metrics import METRICS, Measure, Segment
+from verify.requirements import Budget, Requirement
+from verify.verdicts import ERROR, BatchVerdict, Verdict
+from verify.windows import (
+    WindowError, inverse_semi_major_axis, orbit_spans, period_of_inverse_a, sample_at, scope_mask, span_mask,
+)
+
+#: metrics judged per orbit or per response window (each reads only its window's samples)
+WINDOWED = {"max", "min", "mean", "rms", "percentile", "fraction_within", "at_events", "lock_duration", "stability"}
+#: metrics pooled over a whole-run scope from the segments' pieces
+POOLED = {"max", "min", "mean", "rms", "fraction_within"}
+
+
+def problem(req: Requirement) -> str:
+    """Why ``req`` cannot be evaluated on a streamed run ("" when it can; module docstring)."""
+    metric = req.metric.type
+    if isinstance(req.limit, Budget):
+        return "a limit measured from the run (from: orbit_period) needs the whole run in memory"
+    windowed = req.scope.per_orbit or (req.trigger is not None and req.trigger.for_ is not None)
+    if windowed and metric not in WINDOWED:
+        return f"metric {metric} reads past its window (to the next command change); not supported on a streamed run"
+    if not windowed and (metric not in POOLED or (metric == "fraction_within" and req.trigger is not None)):
+        return (f"metric {metric} over a whole-run scope needs the whole series in memory; a streamed run evaluates "
+                f"it per orbit (scope: {{per_orbit: true}}) or only {', '.join(sorted(POOLED))} over the whole run")
+    return ""
+
+
+def _names(req: Requirement) -> list[str]:
+    """The channels the requirement's signal and scope read."""
+    names = [req.signal]
+    for condition in req.scope.while_:
+        names.append("mode" if condition.startswith("mode_") else "sunlit_fraction")
+    return names
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """What every requirement of a streamed run needs from a whole pass over it."""
+
+    finite: dict[str, np.ndarray]  # state channel -> (N,) bool: every sample finite
+    period_s: float | None  # the orbit period (None without an orbit)
+
+
+def summarise(stream) -> RunSummary:
+    """One pass over the segments: the state channels' finiteness per member and the orbit period."""
+    states = [s for s in ("q_bi", "omega_b") if s in stream]
+    finite = {s: np.ones(stream.channels[s].shape[0], dtype=bool) for s in states}
+    inverse_a, n = 0.0, 0
+    orbit = "r_i" in stream and "v_i" in stream
+    for piece in stream.pieces(states + (["r_i", "v_i"] if orbit else [])):
+        for s in states:
+            finite[s] &= np.isfinite(piece[s]).reshape(piece[s].shape[0], -1).all(axis=1)
+        if orbit:
+            values = inverse_semi_major_axis(piece["r_i"][0], piece["v_i"][0])
+            inverse_a, n = inverse_a + float(np.sum(values)), n + values.size
+    return RunSummary(finite, period_of_inverse_a(inverse_a / n) if orbit and n else None)
+
+
+def evaluate_streamed(req: Requirement, stream, summary: RunSummary, *, member: int = 0) -> Verdict:
+    """The verdict of ``req`` on member ``member`` of a streamed run (module docstring)."""
+    why = problem(req)
+    if why:
+        return make_verdict(req, member, ERROR, note=why)
+    if req.signal not in stream:
+        return make_verdict(req, member, ERROR, note=f"signal {req.signal!r} was not recorded (available: {', '.join(sorted(stream.channels))})")
+    for state, ok in summary.finite.items():
+        if not ok[min(member, ok.size - 1)]:
+            return make_verdict(req, member, ERROR, note=diverged_note(state))
+    problem_unit = unit_problem(req, stream.channels[req.signal].unit)
+    spec = METRICS[req.metric.type]
+    names, limit_si, limit = _names(req), req.limit.si, req.limit.value
+    events = [e for e in stream.events if e.member is None or e.member == member]
+    changes = sorted(e.time_s for e in events if req.signal in e.steps)
+    upon = "" if req.trigger is None else req.trigger.upon
+    triggers = [e for e in events if e.kind == upon]
+
+    def view(piece: Signals):
+        """(x, scope mask) of a piece of the run; raises WindowError like the in-memory scope."""
+        channel = piece[req.signal]
+        raw = np.asarray(channel[min(member, channel.shape[0] - 1)], dtype=float)
+        if np.any(np.isinf(raw)):
+            raise WindowError(f"signal {req.signal!r} has infinite samples")
+        return select(req, raw, spec.magnitude), scope_mask(req.scope, piece, member)
+
+    def segment(piece, x, mask, evs):
+        return Segment(piece.t_s, x, mask, evs, changes, req.signal, limit_si, upon)
+
+    def in_mask(piece, mask, e):
+        return bool(mask[min(sample_at(piece.t_s, e.time_s), piece.t_s.size - 1)]) and e.time_s <= stream.t_end + 1e-9
+
+    windowed = req.scope.per_orbit or (req.trigger is not None and req.trigger.for_ is not None)
+    try:
+        gaps, pooled = 0, []
+        for piece in stream.pieces(names):
+            x, mask = view(piece)
+            gaps += gap_count(x, mask)
+            if not windowed:  # the pooled metrics read no events (problem())
+                pooled.append((gap_free_count(x, mask), spec.compute(req.metric, segment(piece, x, mask, []))))
+        if problem_unit:
+            return make_verdict(req, member, ERROR, note=problem_unit)
+        cut = ""
+        if req.scope.per_orbit:
+            if summary.period_s is None:
+                raise WindowError("an orbit period needs the orbit (r_i, v_i), recorded only with an environment")
+            measures, starts = [], []
+            for a, b in orbit_spans(0.0, stream.t_end, summary.period_s):
+                piece = _read(stream, names, a, b)
+                x, mask = view(piece)
+                mask &= span_mask(piece.t_s, a, b)
+                measures.append(spec.compute(req.metric, segment(piece, x, mask, [e for e in triggers if in_mask(piece, mask, e)])))
+                starts.append(_first(piece.t_s, mask))
+        elif req.trigger is not None and req.trigger.for_ is not None:
+            delay = 0.0 if req.trigger.after is None else req.trigger.after.si
+            measures, starts, cuts = [], [], []
+            for e in triggers:
+                if e.time_s > stream.t_end + 1e-9:  # not in the scope (in_mask)
+                    continue
+                start, end = e.time_s + delay, e.time_s + delay + req.trigger.for_.si
+                piece = _read(stream, names, min(e.time_s, start), end)
+                x, mask = view(piece)
+                if not in_mask(piece, mask, e):
+                    continue
+                if end > stream.t_end + 1e-9:
+                    cuts.append(e.time_s)
+                    continue
+                mask &= (piece.t_s >= start - 1e-9) & (piece.t_s <= end + 1e-9)
+                measures.append(spec.compute(req.metric, segment(piece, x, mask, [])))
+                starts.append(_first(piece.t_s, mask))
+            if cuts:
+                cut = (f"{len(cuts)} {upon} response window(s) ran past the run's end and were left out "
+                       f"(at {', '.join(f'{c:g}' for c in cuts[:5])} s)")
+        else:
+            measures, starts = [_pool(req.metric.type, pooled)], ["0"]
+    except WindowError as err:
+        return make_verdict(req, member, ERROR, note=str(err))
+    bound = getattr(req.metric, "bound", None) or getattr(req.metric, "band", None)
+    evidence = {"level": spec.level, "metric_unit": spec.unit, "limit_si": limit_si, "streamed": True,
+                "signal_unit": stream.channels[req.signal].unit, "bound_unit": None if bound is None else bound.unit,
+                "triggers": [e.time_s for e in triggers]}
+    return judge(req, member, measures, starts, cut, gaps, evidence, limit)
+
+
+def gap_free_count(x: np.ndarray, mask: np.ndarray) -> int:
+    """Samples of the window that are not gaps (what a pooled metric averages over)."""
+    return int(np.sum(mask)) - gap_count(x, mask)
+
+
+def _pool(metric: str, pieces: list[tuple[int, Measure]]) -> Measure:
+    """The whole-run measure from the segments' (samples, measure) (module docstring)."""
+    judged = [(n, m) for n, m in pieces if m.value is not None]
+    if not judged:
+        return pieces[0][1] if pieces else Measure(None, reason="the window is empty")
+    if metric in ("max", "min"):
+        pick = (lambda a, b: b.value > a.value) if metric == "max" else (lambda a, b: b.value < a.value)
+        best = judged[0][1]
+        for _, m in judged[1:]:
+            best = m if pick(best, m) else best  # the first of equal extremes, as argmax/argmin
+        return best
+    total = sum(n for n, _ in judged)
+    if metric == "rms":
+        return Measure(math.sqrt(sum(n * m.value * m.value for n, m in judged) / total))
+    value = sum(n * m.value for n, m in judged) / total
+    return Measure(value, overlays=judged[0][1].overlays)
+
+
+def _read(stream, names, start: float, end: float) -> Signals:
+    """The samples of [start, end] (whole frames around it)."""
+    i0 = int(math.floor(start / stream.frame_s)) - 1
+    i1 = int(math.ceil(end / stream.frame_s)) + 2
+    return stream.rows(names, i0, i1)
+
+
+def _first(t_s: np.ndarray, mask: np.ndarray) -> str:
+    hits = np.flatnonzero(mask)
+    return f"{t_s[hits[0]]:g}" if hits.size else "-"
+
+
+def evaluate_batch_streamed(req: Requirement, stream, summary: RunSummary) -> BatchVerdict:
+    """Every member's verdict of ``req`` on a streamed run, and their aggregate."""
+    return BatchVerdict([evaluate_streamed(req, stream, summary, member=b) for b in range(stream.n_members)])
+
+
+def check(plan, run_name: str, out: Path | None) -> list[str]:
+    """Problems of a streamed plan found before it flies (one line each): it needs --out, every
+    selected requirement must be evaluable from the files (:func:`problem`), and the stream
+    directory must not hold another run's segments."""
+    from adcs.config.loader import FieldError, locate
+    from adcs.run import file_sha256
+    from adcs.segments import frames_per_segment
+    from adcs.stream import StreamError, check_stream_dir, manifest_for
+
+    if plan.scenario.simulation.stream is None:
+        return []
+    out_problems = []
+    if plan.members > 1:
+        out_problems.append(f"{plan.path}: simulation.stream: a streamed run flies one member; a campaign (--monte-carlo) "
+                            "of a long run is not supported")
+    for sel in plan.selected:
+        why = problem(sel.requirement)
+        if why:
+            err = locate(sel.file, sel.marks, FieldError(("requirements", sel.index, "metric"), f"{sel.requirement.id}: {why}"))
+            out_problems += [p.one_line() for p in err.problems]
+    if out is None:
+        out_problems.append(f"{plan.path}: simulation.stream: a streamed run writes its segments under --out DIR; give --out")
+        return out_problems
+    timing = plan.built.inputs.timing
+    manifest = manifest_for(plan.built, frames_per_segment(timing, plan.scenario.simulation.stream),
+                            {"scenario_sha256": file_sha256(plan.path)})
+    try:
+        check_stream_dir(stream_dir(out, run_name), manifest)
+    except StreamError as err:
+        out_problems.append(f"{plan.path}: simulation.stream: {err}")
+    return out_problems
+
+
+def stream_dir(out: Path, run_name: str) -> Path:
+    """Where a streamed run keeps its segments: OUT/<run>/stream/."""
+    return Path(out) / run_name / "stream"
+
+
+def execute_streamed(plan, run_name: str, out: Path, log) -> dict:
+    """Fly a streamed plan into OUT/<run>/stream/ (resuming a killed run), evaluate its
+    requirements from the files; returns the run as verify.cli.execute does (no plots or findings)."""
+    import adcs
+    from adcs.run import file_sha256
+    from adcs.stream import fly_streamed
+    from verify.report.parameters import effective_parameters
+
+    provenance = {"scenario": str(plan.path), "scenario_sha256": file_sha256(plan.path), "seed": plan.built.seed,
+                  "version": adcs.__version__}
+    stream = fly_streamed(plan.built, plan.scenario, stream_dir(out, run_name), provenance, log=log)
+    summary = summarise(stream)
+    return {
+        "name": run_name, "scenario": str(plan.path), "scenario_sha256": provenance["scenario_sha256"],
+        "seed": plan.built.seed, "spacecraft": plan.scenario.spacecraft.name, "description": plan.scenario.description,
+        "members": plan.built.n_members,
+        "results": [evaluate_batch_streamed(sel.requirement, stream, summary) for sel in plan.selected],
+        "selected": plan.selected, "findings": {}, "figures": {}, "parameters": effective_parameters(plan.scenario, plan.path),
+        "controller_design": None if plan.built.design is None else plan.built.design.summary(),
+    }
