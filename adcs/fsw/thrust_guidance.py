@@ -138,12 +138,14 @@ MEMBER_SETTINGS = ("shift_mean_rad", "shift_std_rad", "shift_min_rad", "shift_ma
 
 
 def stack_settings(per_member: list[GeneratorSettings]) -> GeneratorSettings | None:
-    """Members' settings as one, MEMBER_SETTINGS as (N,) arrays; None if they differ in any other."""
+    """Members' settings as one, those of MEMBER_SETTINGS they differ in as (N,) arrays; None if
+    they differ in any other."""
     first = per_member[0]
     others = [f.name for f in fields(GeneratorSettings) if f.name not in MEMBER_SETTINGS]
     if any(getattr(s, f) != getattr(first, f) for s in per_member[1:] for f in others):
         return None
-    return replace(first, **{f: np.array([getattr(s, f) for s in per_member], dtype=np.float64) for f in MEMBER_SETTINGS})
+    own = {f: np.array([getattr(s, f) for s in per_member], dtype=np.float64) for f in MEMBER_SETTINGS}
+    return replace(first, **{f: v for f, v in own.items() if np.any(v != v[0])})  # a setting all share stays one number
 
 
 def _member_row(s: GeneratorSettings, b: int) -> GeneratorSettings:
