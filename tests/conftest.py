@@ -38,3 +38,12 @@ def scenario_variant(tmp_path):
 def _no_result_cache(monkeypatch):
     """Every test flies what it verifies (tests/test_result_cache.py turns the cache on)."""
     monkeypatch.setenv("ADCS_VERIFY_RESULT_CACHE", "off")
+
+
+def ac16_limit(value: float):
+    """An edit_requirements for scenario_variant: AC.16's limit set to ``value`` s."""
+
+    def edit(reqs):
+        next(r for r in reqs["requirements"] if r["id"] == "AC.16")["limit"]["value"] = value
+
+    return edit

@@ -8,15 +8,13 @@ import yaml
 
 from verify.cli import main
 from verify.provenance import git_state
+from tests.conftest import ac16_limit
 
 SLEW = "canx45_slew90.yaml"
 
 
 def test_tap_has_one_point_per_requirement_and_only_pass_is_ok(scenario_variant, tmp_path):
-    def tighten(reqs):
-        next(r for r in reqs["requirements"] if r["id"] == "AC.16")["limit"]["value"] = 20
-
-    failing = scenario_variant(SLEW, edit_requirements=tighten)
+    failing = scenario_variant(SLEW, edit_requirements=ac16_limit(20))
     tap = tmp_path / "results.tap"
     assert main([str(failing), "--tap", str(tap)]) == 1
     lines = tap.read_text().splitlines()

@@ -11,6 +11,7 @@ import pytest
 from adcs.config.loader import ConfigError
 from adcs.signals import Signals
 from verify.cli import main
+from tests.conftest import ac16_limit
 
 SLEW = "canx45_slew90.yaml"
 
@@ -40,10 +41,7 @@ def test_bundled_slew_passes_and_writes_artefacts(root, tmp_path, capsys):
 
 
 def test_a_20_s_limit_fails_with_negative_margin(scenario_variant, tmp_path):
-    def tighten(reqs):
-        next(r for r in reqs["requirements"] if r["id"] == "AC.16")["limit"]["value"] = 20
-
-    path = scenario_variant(SLEW, edit_requirements=tighten)
+    path = scenario_variant(SLEW, edit_requirements=ac16_limit(20))
     out = tmp_path / "out"
     assert main([str(path), "--out", str(out)]) == 1
     verdict = json.loads((out / "results.json").read_text())["runs"][0]["requirements"][0]
