@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_long_run.py [--days 100] [--out DIR]
 
-Runs the whole `adcs-verify scenarios/brite_100day.yaml --out DIR` command in a fresh process
+Runs the whole `adcs-verify scenarios/long/brite_100day.yaml --out DIR` command in a fresh process
 (warm kernel cache), shortened to ``--days`` when given (the same scenario file otherwise, its
 duration replaced), and prints the wall time, simulated seconds per wall second, the command's
 peak resident set size (getrusage of the child) and the disk the stream took, with the
@@ -23,7 +23,7 @@ from pathlib import Path
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIO = ROOT / "scenarios" / "brite_100day.yaml"
+SCENARIO = ROOT / "scenarios" / "long" / "brite_100day.yaml"
 TARGET_WALL_S = 1800.0  # 100 days within 30 min
 
 

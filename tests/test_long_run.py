@@ -236,7 +236,7 @@ def test_the_100_day_campaign_passes_every_check_before_flying(tmp_path):
     from verify.cli import prepare
     from verify.streamed import check
 
-    path = ROOT / "scenarios" / "brite_100day.yaml"
+    path = ROOT / "scenarios" / "long" / "brite_100day.yaml"
     plan = prepare(path)  # schemas, requirements, the 100-day orbit's checks, the first day's environment
     sim = plan.scenario.simulation
     assert sim.duration_s == 8_640_000 and sim.stream.segment_s == 86_400

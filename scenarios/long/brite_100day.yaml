@@ -3066,5 +3066,5 @@ simulation:
   stream: {segment_s: 86400}
 
 requirements:
-  - file: ../requirements/brite.yaml
+  - file: ../../requirements/brite.yaml
     ids: [AC.10, AC.12, DET-BRITE]
