@@ -119,7 +119,8 @@ def markdown_matrix(runs: list[dict]) -> str:
     names = [name for rows in figures for name in rows]
     names = list(dict.fromkeys(names))
     if names:
-        out += ["", "Headline figures (batch member 0):", "", "| figure | " + " | ".join(esc(h) for h in headers[1:]) + " |",
-                "|" + "---|" * len(headers)]
+        out += ["", "Headline figures (of the member each run's signals hold: 0, or a campaign's worst):", "",
+                "| figure | " + " | ".join(esc(h) for h in headers[1:]) + " |", "|" + "---|" * len(headers),
+                "| member | " + " | ".join(str(run.get("signals_members", [0])[0]) for run in runs) + " |"]
         out += ["| " + esc(n) + " | " + " | ".join(esc(rows.get(n, "-")) for rows in figures) + " |" for n in names]
     return "\n".join(out)
