@@ -3,7 +3,6 @@ member, momentum dumping and B-dot detumbling over orbits, and the recorded chan
 
 import numpy as np
 import pytest
-import yaml
 
 from adcs.config.build import build
 from adcs.run import load_scenario, record_to_signals, run_scenario

@@ -13,14 +13,14 @@ reported as ``error`` with its seed and the others keep their verdicts.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from adcs.config.budget import estimate_run_bytes
 from adcs.config.build import build, dispersion_reach
-from adcs.config.dispersions import Parameter, member_values, parameters, with_values
+from adcs.config.dispersions import Parameter, member_values, parameters, path_text, with_values
 from adcs.config.loader import ConfigError, FieldError, Marks, locate, validate
 from adcs.config.scenario_schema import Scenario
 from adcs.run import run_scenario
@@ -43,18 +43,27 @@ class Draws:
     marks: Marks
     params: list[Parameter]
     seed: int
+    #: member -> (values, scenario), each drawn and validated once per process (a campaign's
+    #: preflight validates every member, its chunks reuse them)
+    _members: dict = field(default_factory=dict, compare=False, repr=False)
 
     def values(self, member: int) -> dict:
         """{parameter path: value} of ``member`` (in the units of the scenario file)."""
-        return member_values(self.params, self.seed, member)
+        return self._member(member)[0]
 
     def scenario(self, member: int) -> Scenario:
-        """Member ``member``'s scenario (validated once per process: a campaign's preflight
-        validates every member, its chunks reuse them)."""
-        cache = self.__dict__.setdefault("_scenarios", {})
-        if member not in cache:
-            cache[member] = self.with_values(self.values(member), f"member {member}'s draws (seed {self.seed})")
-        return cache[member]
+        """Member ``member``'s scenario."""
+        return self._member(member)[1]
+
+    def __getstate__(self):
+        """Pickled (to Dask workers) without the drawn members: each worker draws its chunk's."""
+        return self.__dict__ | {"_members": {}}
+
+    def _member(self, member: int) -> tuple[dict, Scenario]:
+        if member not in self._members:
+            values = member_values(self.params, self.seed, member)
+            self._members[member] = values, self.with_values(values, f"member {member}'s draws (seed {self.seed})")
+        return self._members[member]
 
     def with_values(self, values: dict, what: str = "the values") -> Scenario:
         """The scenario file with ``values`` ({parameter path: value}) written in, without its
@@ -81,7 +90,7 @@ def draws_of(path: Path, raw: dict, marks: Marks, scenario: Scenario, seed: int)
         if p.spec.scale() == 0.0:
             continue  # a zero-width dispersion moves nothing by design
         where = ("dispersions", p.index, "parameter")
-        data = with_values(raw, {text: p.probe() for text in map(_text, p.paths)})
+        data = with_values(raw, {text: p.probe() for text in map(path_text, p.paths)})
         data.pop("dispersions", None)
         try:
             probe = validate(Scenario, data, marks, path)
@@ -96,12 +105,6 @@ def draws_of(path: Path, raw: dict, marks: Marks, scenario: Scenario, seed: int)
             raise locate(path, marks, FieldError(where, f"dispersing {p.name} changes nothing the simulator flies "
                                                         "(is its model fitted and enabled?)"))
     return draws
-
-
-def _text(path: tuple) -> str:
-    from adcs.config.dispersions import path_text
-
-    return path_text(path)
 
 
 def chunk_size(scenario: Scenario, n_members: int) -> int:

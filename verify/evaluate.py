@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from adcs.config.units import from_si, si_unit, to_si
+from adcs.config.units import from_si, si_unit
 from adcs.signals import Signals
 from verify.metrics import METRICS, Measure, Segment
 from verify.requirements import Budget, Requirement, statement
-from verify.verdicts import ERROR, FAIL, PASS, UNTESTED, BatchVerdict, Verdict, compare
+from verify.verdicts import ERROR, FAIL, UNTESTED, BatchVerdict, Verdict, compare
 from verify.windows import (
     WindowError, intervals, longest_eclipse_s, observation_duration_s, orbit_masks, orbit_period_s, sample_at, scope_mask,
 )

@@ -57,7 +57,7 @@ from pathlib import Path
 
 import numpy as np
 
-from adcs.config.dispersions import Parameter, _leaves, _rebuild, path_text
+from adcs.config.dispersions import Parameter, leaves, path_text, rebuild
 from adcs.config.loader import ConfigError, FieldError, load_yaml, locate
 from verify.verdicts import FAIL, Verdict
 
@@ -92,7 +92,7 @@ class Coordinate:
 
     @property
     def nominal(self) -> float:
-        flat = _leaves(self.param.nominal)
+        flat = leaves(self.param.nominal)
         return flat[self.element or 0]
 
     def value(self, d: float) -> float:
@@ -140,12 +140,12 @@ def values_of(params: list[Parameter], coords: list[Coordinate], d: np.ndarray) 
         per_param.setdefault(id(c.param), []).append((c.element, float(di)))
     values = {}
     for p in params:
-        nominal = _leaves(p.nominal)
+        nominal = leaves(p.nominal)
         flat = list(nominal)
         for element, di in per_param.get(id(p)) or [(None, bounds(p.spec)[0])]:
             for i in (range(len(flat)) if element is None else [element]):
                 flat[i] = _moved(nominal[i], di, p)
-        value = _rebuild(p.nominal, [float(v) for v in flat])
+        value = rebuild(p.nominal, [float(v) for v in flat])
         values |= {path_text(path): value for path in p.paths}
     return values
 

@@ -32,7 +32,6 @@ from pathlib import Path
 
 import numpy as np
 
-from verify.verdicts import Verdict
 
 
 class Verdicts(dict):

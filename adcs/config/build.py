@@ -271,13 +271,14 @@ def _with_member_rows(nominal, members, ctx, scenario_dir, keys, inputs, guidanc
     guidance_mask = per_member_leaves(guidance, one_guidance, keys.size)
     differ = [k for k, member in enumerate(members) if _guidance_inputs(member) != _guidance_inputs(nominal)]
     together = _generated_together(nominal, [members[k] for k in differ], ctx, keys[differ]) if differ else None
+    position = {k: j for j, k in enumerate(differ)}  # member -> its row of ``together``
     singles, guidances = [], []
     with derived_cache.lookup_only():  # a member's own set-up (a dispersed wheel, design) is not kept
         for k, member in enumerate(members):
-            if k not in differ:
+            if k not in position:
                 own = take_members(guidance, guidance_mask, k, k + 1)
             else:
-                own = None if together is None else take_members(together, guidance_mask, differ.index(k), differ.index(k) + 1)
+                own = None if together is None else take_members(together, guidance_mask, position[k], position[k] + 1)
             single, single_guidance, _ = _member_inputs(member, ctx, scenario_dir, keys[k:k + 1], own)
             singles.append(single)
             guidances.append(single_guidance)

@@ -166,22 +166,22 @@ def _is_number(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
 
-def _leaves(x) -> list[float] | None:
+def leaves(x) -> list[float] | None:
     """The numbers of a scalar, vector or matrix, flattened (None if ``x`` is not one)."""
     if _is_number(x):
         return [float(x)]
     if isinstance(x, (list, tuple)) and x:
-        parts = [_leaves(e) for e in x]
+        parts = [leaves(e) for e in x]
         if all(p is not None for p in parts):
             return [v for p in parts for v in p]
     return None
 
 
-def _rebuild(like, flat: list[float]):
+def rebuild(like, flat: list[float]):
     """``flat`` in the nesting of ``like``."""
     if _is_number(like):
         return flat.pop(0)
-    return [_rebuild(e, flat) for e in like]
+    return [rebuild(e, flat) for e in like]
 
 
 def _key_unit(path: tuple) -> str | None:
@@ -199,7 +199,7 @@ class Parameter:
 
     def __init__(self, spec, index: int, paths: list[tuple], nominal):
         self.spec, self.index, self.paths, self.nominal = spec, index, paths, nominal
-        self.n = len(_leaves(nominal))
+        self.n = len(leaves(nominal))
         self.stream = stream_of(paths[0])
         unit = spec.unit
         if unit is None or unit == "%":
@@ -221,18 +221,18 @@ class Parameter:
         rng = np.random.default_rng(np.random.SeedSequence([int(seed) % 2**64, int(member), self.stream]))
         d = self.spec.draw(rng, self.n if self.spec.per_element else 1) * self.factor
         d = np.broadcast_to(d, (self.n,))
-        flat = _leaves(self.nominal)
+        flat = leaves(self.nominal)
         if self.spec.unit == "%":
             out = [v * (1.0 + di / 100.0) for v, di in zip(flat, d)]
         else:
             out = [v + di for v, di in zip(flat, d)]
-        return _rebuild(self.nominal, [float(v) for v in out])
+        return rebuild(self.nominal, [float(v) for v in out])
 
     def probe(self):
         """The nominal moved by one scale of the distribution (a check that the simulator sees it)."""
-        flat, s = _leaves(self.nominal), self.spec.scale() * self.factor
+        flat, s = leaves(self.nominal), self.spec.scale() * self.factor
         out = [v * (1.0 + s / 100.0) if self.spec.unit == "%" else v + s for v in flat]
-        return _rebuild(self.nominal, out)
+        return rebuild(self.nominal, out)
 
 
 def parameters(dispersions, nominal_tree: dict) -> list[Parameter]:
@@ -253,7 +253,7 @@ def parameters(dispersions, nominal_tree: dict) -> list[Parameter]:
                 raise FieldError(where, f"{text!r} names no parameter of this scenario ({exc.args[0] if exc.args else 'absent'} is not there; "
                                  "an optional model must be in the file for its parameters to be dispersed)") from None
             for p, v in zip(concrete, values):
-                if _leaves(v) is None:
+                if leaves(v) is None:
                     raise FieldError(where, f"{path_text(p)} is {v!r}: only numbers, vectors and matrices of numbers can be dispersed")
                 if p in seen:
                     raise FieldError(where, f"{path_text(p)} is already dispersed by dispersions[{seen[p]}]")
@@ -262,7 +262,7 @@ def parameters(dispersions, nominal_tree: dict) -> list[Parameter]:
         if len(groups) == 1:  # [*]: each entry its own parameter
             out += [Parameter(spec, i, [p], _get(nominal_tree, p)) for p in groups[0]]
         else:  # tied paths share one draw: they must have the same shape
-            shapes = {len(_leaves(_get(nominal_tree, g[0]))) for g in groups}
+            shapes = {len(leaves(_get(nominal_tree, g[0]))) for g in groups}
             if len(shapes) != 1:
                 raise FieldError(("dispersions", i, "parameter"), "paths that share one draw must have the same number of elements")
             out.append(Parameter(spec, i, [g[0] for g in groups], _get(nominal_tree, groups[0][0])))

@@ -7,7 +7,7 @@ import pytest
 
 from adcs.config.environment_schema import EnvironmentConfig
 from adcs.environment import frames
-from adcs.environment.precompute import EnvironmentTimeline, precompute_environment
+from adcs.environment.precompute import precompute_environment
 
 
 @pytest.fixture(scope="module")
