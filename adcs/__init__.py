@@ -2,7 +2,7 @@
 
 from importlib.metadata import PackageNotFoundError, version as _version
 
-from adcs._jit_cache import configure_numba_cache
+from adcs.core.jit_cache import configure_numba_cache
 
 try:
     __version__ = _version("adcs-verify")

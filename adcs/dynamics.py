@@ -21,7 +21,7 @@ Equations (reference section 7, "Plant", generalised to N wheels on any axes; Hu
 
       I_s domega_b/dt = tau_ext_b - sum_i a_i tau_w,i - omega_b x h_b
       dOmega_i/dt     = tau_w,i / J_i - a_i . domega_b/dt
-      dq_bi/dt        = 1/2 Q(q_bi) omega_b                              (adcs.attitude)
+      dq_bi/dt        = 1/2 Q(q_bi) omega_b                              (adcs.core.attitude)
 
   With a single wheel bias h_s and no motor torque this is the reference's
   I dw/dt + w x I w + w x h_s = G_ext + G_u.
@@ -38,9 +38,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from adcs.attitude import quat_derivative, quat_normalize_into
-from adcs.batching import batched
-from adcs.channels import ChannelSpec
+from adcs.core.attitude import quat_derivative, quat_normalize_into
+from adcs.core.batching import batched
+from adcs.core.channels import ChannelSpec
 
 
 class TruthRecord(NamedTuple):
@@ -100,7 +100,7 @@ def make_rigid_body_wheels(inertia_b, wheel_axes_b, rotor_inertia, viscous_dampi
 
 def plant_from_config(spacecraft, n_members: int) -> RigidBodyWheels:
     """Batched plant parameters (N, ...) from the validated ``spacecraft`` section
-    (adcs.config.scenario_schema.SpacecraftSpec)."""
+    (adcs.scenario.schema.SpacecraftSpec)."""
     wheels = spacecraft.wheels
     one = make_rigid_body_wheels(
         spacecraft.inertia_kg_m2,

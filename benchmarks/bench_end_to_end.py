@@ -4,7 +4,7 @@
 
 Runs `adcs-verify scenarios/canx45_slew90.yaml` in fresh processes, without and with `--out`
 (plots, signals, results), after one warm-up run that fills the kernel and set-up caches
-(adcs._jit_cache, adcs.derived_cache); prints the median and the best wall time of each, their
+(adcs.core.jit_cache, adcs.core.derived_cache); prints the median and the best wall time of each, their
 ratio to the targets (TARGETS_S: below 1.5 s without --out, below 3 s with it, on the reference
 2-core machine), and the import time of the command's module alone.
 """

@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 
-from adcs.config.environment_schema import EnvironmentConfig, disturbance_params_from_config
 from adcs.environment import disturbances
+from adcs.environment.config import EnvironmentConfig, disturbance_params_from_config
 from adcs.environment.precompute import precompute_environment
 
 ORBIT_S = 5812  # CanX-2 (2017 TLE) nodal period, rounded

@@ -15,10 +15,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from adcs.config.build import build
-from adcs.run import load_scenario
-from adcs.simulation import fly
 from timing import batch_arguments, best_of  # benchmarks/timing.py (the script's own directory is on sys.path)
+
+from adcs.fly.build import build
+from adcs.fly.run import load_scenario
+from adcs.fly.simulation import fly
 
 ROOT = Path(__file__).resolve().parents[1]
 PATH = ROOT / "scenarios" / "canx45_disturbed_orbit.yaml"

@@ -17,10 +17,11 @@ import sys
 import time
 from pathlib import Path
 
-from adcs.config.build import build
-from adcs.run import load_scenario, record_to_signals
-from adcs.simulation import fly
 from timing import best_of  # benchmarks/timing.py (the script's own directory is on sys.path)
+
+from adcs.fly.build import build
+from adcs.fly.run import load_scenario, record_to_signals
+from adcs.fly.simulation import fly
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = ["canx45_pco", "canx45_reconfig", "canx45_ato", "canx45_ato_canx2", "canx45_mission", "brite_passive",

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from verify.campaign import fly_members
 from verify.campaign_run import fly_campaign
-from verify.cli import prepare
+from verify.plan import prepare
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios" / "canx45_ato_monte_carlo.yaml"

@@ -18,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 from scipy.spatial.transform import Rotation
-
-from adcs.config.build import build
-from adcs.run import load_scenario
-from adcs.simulation import fly
 from timing import best_of  # benchmarks/timing.py (the script's own directory is on sys.path)
+
+from adcs.fly.build import build
+from adcs.fly.run import load_scenario
+from adcs.fly.simulation import fly
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -1,6 +1,6 @@
-"""Tests of adcs.attitude: quaternion algebra, matrix extraction, error quaternion, kinematics.
+"""Tests of adcs.core.attitude: quaternion algebra, matrix extraction, error quaternion, kinematics.
 
-Conventions under test (adcs/attitude.py docstring): q = [e1 e2 e3 eta] scalar last represents
+Conventions under test (adcs/core/attitude.py docstring): q = [e1 e2 e3 eta] scalar last represents
 C_ba (v_b = C_ba v_a, a PASSIVE rotation), C(q) = (eta^2 - e.e) 1 + 2 e e^T - 2 eta e^x,
 C(p (x) q) = C(p) C(q), de/dt = 1/2 (e^x + eta 1) w, deta/dt = -1/2 e.w.
 
@@ -23,7 +23,7 @@ import pytest
 from hypothesis import assume, given, settings, strategies as st
 from scipy.spatial.transform import Rotation
 
-from adcs.attitude import (
+from adcs.core.attitude import (
     attitude_angle_between,
     axis_angle_between,
     cross_matrix,

@@ -8,9 +8,9 @@ import shutil
 
 import pytest
 
-from adcs.config.build import build
-from adcs.config.loader import ConfigError
-from adcs.run import load_scenario
+from adcs.core.loader import ConfigError
+from adcs.fly.build import build
+from adcs.fly.run import load_scenario
 from verify.cli import main
 
 ERROR_LINE = re.compile(r"^adcs-verify: error: (?P<file>.+):(?P<line>\d+):(?P<column>\d+): (?P<field>\S+): (?P<message>.+)$")

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-import verify.cli
+import verify.execute
 from verify.cli import main
 
 SLEW = "canx45_slew90.yaml"
@@ -33,7 +33,7 @@ def no_flight(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("flew")
 
-    monkeypatch.setattr(verify.cli, "run_scenario", refuse)
+    monkeypatch.setattr(verify.execute, "run_scenario", refuse)
 
 
 def test_update_baseline_writes_the_margins_deliberately(baseline):

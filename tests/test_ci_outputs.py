@@ -6,9 +6,9 @@ import subprocess
 
 import yaml
 
+from tests.conftest import ac16_limit
 from verify.cli import main
 from verify.provenance import git_state
-from tests.conftest import ac16_limit
 
 SLEW = "canx45_slew90.yaml"
 

@@ -8,10 +8,10 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from adcs.config.loader import ConfigError
-from adcs.signals import Signals
-from verify.cli import main
+from adcs.core.loader import ConfigError
+from adcs.core.signals import Signals
 from tests.conftest import ac16_limit
+from verify.cli import main
 
 SLEW = "canx45_slew90.yaml"
 
@@ -116,8 +116,8 @@ def _open_loop(scenario, source):
 
 
 def test_open_loop_csv_replays_the_same_commands_as_inline_rows(scenario_variant, tmp_path):
-    from adcs.config.build import build
-    from adcs.run import load_scenario, run_scenario
+    from adcs.fly.build import build
+    from adcs.fly.run import load_scenario, run_scenario
 
     rows = [(0.0, [0.5, -0.2, 0.1]), (20.0, [-0.5, 0.2, 0.0]), (40.0, [0.0, 0.0, 0.0])]
     inline = scenario_variant(
@@ -174,8 +174,38 @@ def test_report_and_markdown_without_out(root, tmp_path, capsys):
 
 def test_the_matrix_is_coloured_only_on_request():
     from verify.report.matrix import matrix_text
+    from verify.run_record import RunRecord
     from verify.verdicts import BatchVerdict, Verdict
 
     v = Verdict(id="R", text="", verdict="fail", value=2.0, limit=1.0, unit="deg", margin=-1.0, comparison="<=", signal="x")
-    runs = [{"name": "run", "results": [BatchVerdict([v])]}]
+    runs = [RunRecord(name="run", scenario="run.yaml", scenario_sha256="", seed=0, spacecraft="X", description="",
+                      members=1, member=None, selected=[], controller_design=None, parameters=[], git=None,
+                      results=[BatchVerdict([v])])]
     assert "\033[31m" in matrix_text(runs, colour=True) and "\033[" not in matrix_text(runs)
+
+
+def test_help_lists_every_command_and_run_is_the_default(root, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0
+    text = capsys.readouterr().out
+    for command in ("run", "falsify", "compare"):
+        assert f"\n  {command} " in text, command
+    slew = str(root / "scenarios" / "canx45_slew90.yaml")
+    assert main(["run", slew]) == main([slew]) == 0
+    for command in ("falsify", "compare"):
+        with pytest.raises(SystemExit) as exc:
+            main([command, "--help"])
+        assert exc.value.code == 0 and f"adcs-verify {command}" in capsys.readouterr().out
+
+
+def test_a_bug_in_any_command_is_exit_3_with_one_line_and_the_traceback_in_out(tmp_path, capsys):
+    from verify.plan import EXIT_INTERNAL, guarded
+
+    def broken():
+        raise KeyError("boom")
+
+    assert guarded(broken, tmp_path) == EXIT_INTERNAL
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("adcs-verify: internal error: KeyError: 'boom'")
+    assert "Traceback" in (tmp_path / "internal-error.log").read_text()

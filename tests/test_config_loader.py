@@ -1,4 +1,4 @@
-"""Tests of adcs.config.loader: YAML files into pydantic models, errors naming file, line, column, field."""
+"""Tests of adcs.core.loader: YAML files into pydantic models, errors naming file, line, column, field."""
 
 from typing import Annotated, Literal, Union
 
@@ -7,7 +7,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from adcs.config.loader import ConfigError, load_model, load_yaml
+from adcs.core.loader import ConfigError, load_model, load_yaml
 
 
 class Strict(BaseModel):

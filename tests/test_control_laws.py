@@ -5,7 +5,7 @@ The numba kernel control_into is checked against a numpy evaluation of
     q_bt = q_bi (x) q_ti^-1 (eta >= 0),  w_err = omega_b - C(q_bt) omega_t_t,
     u_b = -(K_w w_err + K_e e_bt + K_i p),  p <- clamp(p + T e_bt),  tau_cmd = W u_b,
 
-written out here from the conventions (adcs/attitude.py docstring), and against physics: the
+written out here from the conventions (adcs/core/attitude.py docstring), and against physics: the
 rate error is the body's rate relative to the target frame (the error quaternion's kinematics),
 and integral action removes a constant disturbance torque that a PD leaves as a standing error
 e = K_e^-1 d.
@@ -17,8 +17,17 @@ import numpy as np
 import pytest
 from scipy import linalg
 
-from adcs.config.loader import ConfigError, load_model
-from adcs.config.scenario_schema import (
+from adcs.core.loader import ConfigError, load_model
+from adcs.dynamics import make_rigid_body_wheels
+from adcs.fsw.control import (
+    CONTROLLER_FEEDBACK,
+    CONTROLLER_OPEN_LOOP,
+    ControllerParams,
+    control_into,
+    controller_from_config,
+)
+from adcs.fsw.design import design_pd, design_pid
+from adcs.scenario.schema import (
     ButterworthControllerSpec,
     LQRControllerSpec,
     OpenLoopSpec,
@@ -26,9 +35,6 @@ from adcs.config.scenario_schema import (
     PIDControllerSpec,
     Scenario,
 )
-from adcs.dynamics import make_rigid_body_wheels
-from adcs.fsw.control import CONTROLLER_FEEDBACK, CONTROLLER_OPEN_LOOP, ControllerParams, control_into, controller_from_config
-from adcs.fsw.design import design_pd, design_pid
 
 # CanX-4&5 scenario inertia (scenarios/canx45_slew90.yaml), three orthogonal wheels at 25 rad/s
 INERTIA = np.array([[0.0470, 0.0012, -0.0008], [0.0012, 0.0520, 0.0015], [-0.0008, 0.0015, 0.0430]])

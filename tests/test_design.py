@@ -18,11 +18,10 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from scipy import linalg
 
-from adcs import derived_cache
-from adcs.config.build import build
-from adcs.config.loader import load_model
-from adcs.config.scenario_schema import Scenario
+from adcs.core import derived_cache
+from adcs.core.loader import load_model
 from adcs.dynamics import RigidBodyWheels, plant_from_config
+from adcs.fly.build import build
 from adcs.fsw import design as design_module
 from adcs.fsw.control import design_from_config
 from adcs.fsw.design import (
@@ -42,6 +41,7 @@ from adcs.fsw.design import (
     pole_metrics,
     second_order_from_specs,
 )
+from adcs.scenario.schema import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 TS, OS, T, SPREAD = 50.0, 5.0, 1.0, 0.05
@@ -548,7 +548,7 @@ def test_pole_metrics_omega_n_and_zeta_of_a_known_pole():
     np.testing.assert_allclose(m["settling_time_s"], 4 / (zeta * wn), rtol=1e-12)
 
 
-# --- the design cache (adcs.fsw.design.cached_design on adcs.derived_cache) -----------------
+# --- the design cache (adcs.fsw.design.cached_design on adcs.core.derived_cache) -----------------
 
 BUNDLED = sorted((ROOT / "scenarios").glob("*.yaml")) + sorted((ROOT / "scenarios" / "studies").glob("*.yaml"))
 
@@ -579,7 +579,7 @@ def design_cache(tmp_path, monkeypatch):
 
 
 def bundled_design_inputs(path):
-    """(controller spec, inertia, bias momentum, period) as adcs.config.build derives them."""
+    """(controller spec, inertia, bias momentum, period) as adcs.fly.build derives them."""
     scenario = load_model(path, Scenario)
     one = RigidBodyWheels(*(a[0] for a in plant_from_config(scenario.spacecraft, 1)))
     bias = (one.rotor_inertia * np.array([w.bias_speed_rad_s for w in scenario.spacecraft.wheels])) @ one.wheel_axes_b
@@ -644,8 +644,8 @@ def test_a_warm_build_of_the_bundled_pd_scenario_imports_no_scipy_signal():
     path = ROOT / "scenarios" / "canx45_slew90.yaml"
     build(load_model(path, Scenario), path.parent)  # warms the shared set-up cache
     code = (
-        "import sys; from pathlib import Path; from adcs.config.build import build; "
-        "from adcs.config.loader import load_model; from adcs.config.scenario_schema import Scenario; "
+        "import sys; from pathlib import Path; from adcs.fly.build import build; "
+        "from adcs.core.loader import load_model; from adcs.scenario.schema import Scenario; "
         "p = Path(sys.argv[1]); built = build(load_model(p, Scenario), p.parent); "
         "print(built.design.method, sorted(m for m in ('scipy.signal', 'scipy.stats', 'matplotlib') if m in sys.modules))"
     )

@@ -10,7 +10,7 @@ import yaml
 import verify.campaign as campaign
 from verify.campaign import fly_members, merge
 from verify.campaign_run import fly_campaign
-from verify.cli import prepare
+from verify.plan import prepare
 
 pytest.importorskip("distributed")
 

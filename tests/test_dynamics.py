@@ -1,4 +1,4 @@
-"""Tests of the plant (adcs.dynamics) and the wheel drive, flown through adcs.simulation.fly.
+"""Tests of the plant (adcs.dynamics) and the wheel drive, flown through adcs.fly.simulation.fly.
 
 Every test flies the real numba frame loop with the open-loop controller (zero commands for
 torque-free cases) and checks the recorded truth against physics derived independently:
@@ -27,13 +27,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from adcs.attitude import quat_from_axis_angle, quat_multiply, quat_to_matrix
 from adcs.actuators.reaction_wheel import WheelDrive
+from adcs.core.attitude import quat_from_axis_angle, quat_multiply, quat_to_matrix
 from adcs.dynamics import RigidBodyWheels, make_rigid_body_wheels
 from adcs.environment.stage import ExternalTorque, environment_arrays
+from adcs.fly.simulation import Timing, fly
 from adcs.fsw.control import CONTROLLER_OPEN_LOOP, ControllerParams
 from adcs.fsw.guidance import quaternion_schedule
-from adcs.simulation import Timing, fly
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -62,10 +62,10 @@ def _unit(q):
 
 
 def _scenario_inputs(batch_size):
-    """FlightInputs of the bundled CanX-4&5 slew through adcs.config.build, as writable copies."""
-    from adcs.config.build import build
-    from adcs.config.loader import load_model
-    from adcs.config.scenario_schema import Scenario
+    """FlightInputs of the bundled CanX-4&5 slew through adcs.fly.build, as writable copies."""
+    from adcs.core.loader import load_model
+    from adcs.fly.build import build
+    from adcs.scenario.schema import Scenario
 
     path = ROOT / "scenarios" / "canx45_slew90.yaml"
     built = build(load_model(path, Scenario), path.parent, batch_size=batch_size)

@@ -4,10 +4,17 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from adcs.attitude import quat_conjugate, quat_multiply, quat_to_matrix
+from adcs.core.attitude import quat_conjugate, quat_multiply, quat_to_matrix
 from adcs.fsw.ekf import (
-    N_ERROR, SENSOR_GYRO, SENSOR_MAGNETOMETER, SENSOR_STAR_TRACKER, cholesky_solve_into, kalman_update_into,
-    measurement_rows_into, propagate_into, workspace,
+    N_ERROR,
+    SENSOR_GYRO,
+    SENSOR_MAGNETOMETER,
+    SENSOR_STAR_TRACKER,
+    cholesky_solve_into,
+    kalman_update_into,
+    measurement_rows_into,
+    propagate_into,
+    workspace,
 )
 
 RNG = np.random.default_rng(7)
@@ -184,8 +191,8 @@ def test_singular_innovation_covariance_changes_nothing(bad):
 def test_noise_conditions_are_chosen_by_the_sensors_without_a_reading():
     """The first condition whose sensors are all silent applies; its sigmas replace the base ones
     they name, the others are kept."""
-    from adcs.config.units import DEG
-    from adcs.fsw.estimator import EkfConfig, _noise_sets
+    from adcs.core.units import DEG
+    from adcs.fsw.estimator import EkfConfig, noise_sets
 
     cfg = EkfConfig.model_validate({
         "type": "ekf", "measurement_sigma": {"magnetometer_deg": 1.0},
@@ -194,7 +201,7 @@ def test_noise_conditions_are_chosen_by_the_sensors_without_a_reading():
             {"sensors_off": ["sun_sensors"], "process_noise": {"torque_mn_m": 0.2}},
         ],
     })
-    lookup, meas, proc = _noise_sets(cfg)
+    lookup, meas, proc = noise_sets(cfg)
     GYRO, MAG, SUN, ST = 1, 2, 4, 8
     assert lookup[GYRO | MAG | SUN | ST] == 0  # everything on: the base set
     assert lookup[GYRO | MAG] == 1  # sun and star tracker silent: the first condition

@@ -4,9 +4,9 @@ cascaded and monolithic updates, and batch reproducibility."""
 import numpy as np
 from scipy import stats
 
-from adcs.config.build import build
-from adcs.run import load_scenario, record_to_signals
-from adcs.simulation import fly
+from adcs.fly.build import build
+from adcs.fly.run import load_scenario, record_to_signals
+from adcs.fly.simulation import fly
 
 ORBIT = "canx45_disturbed_orbit.yaml"
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from adcs.attitude import quat_to_matrix
-from adcs.signals import Signals
+from adcs.core.attitude import quat_to_matrix
+from adcs.core.signals import Signals
 from verify.cli import main
 
 MU_EARTH_M3_S2 = 3.986004418e14

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from adcs.signals import Signals
+from adcs.core.signals import Signals
 from verify.cli import main
 from verify.gates.equivalence import EQUIVALENT, VIOLATED, compare_signal, deviation
 from verify.gates.tolerances import Tolerance

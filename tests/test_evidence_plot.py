@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import verify.report.plots as plots
-from adcs.signals import Channel, Event, Signals
+from adcs.core.signals import Channel, Event, Signals
 from verify.evaluate import evaluate
 from verify.requirements import Requirement
 

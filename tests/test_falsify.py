@@ -10,7 +10,8 @@ import pytest
 import yaml
 
 from verify.campaign import fly_scenarios
-from verify.cli import main, prepare
+from verify.cli import main
+from verify.plan import prepare
 
 ROOT = Path(__file__).resolve().parents[1]
 IYY = "spacecraft.inertia_kg_m2[1][1]"

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from adcs.signals import Channel, Event, Signals
+from adcs.core.signals import Channel, Event, Signals
 from verify.report.findings import findings, findings_text
 
 

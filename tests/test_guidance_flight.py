@@ -2,11 +2,11 @@
 
 import numpy as np
 
-from adcs.attitude import quat_to_matrix
-from adcs.config.build import build
+from adcs.core.attitude import quat_to_matrix
+from adcs.fly.build import build
+from adcs.fly.run import load_scenario, record_to_signals
+from adcs.fly.simulation import fly
 from adcs.fsw.thrust_guidance import thrust_events
-from adcs.run import load_scenario, record_to_signals
-from adcs.simulation import fly
 
 ORBIT = "canx45_disturbed_orbit.yaml"
 

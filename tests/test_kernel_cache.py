@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from adcs._jit_cache import IN_USE_S, KEEP_OTHER, prune_fingerprints
+from adcs.core.jit_cache import IN_USE_S, KEEP_OTHER, prune_fingerprints
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = [str(ROOT / "scenarios" / "canx45_slew90.yaml"), str(ROOT / "scenarios" / "canx45_disturbed_orbit.yaml")]

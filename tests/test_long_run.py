@@ -1,4 +1,4 @@
-"""Long runs (adcs.segments, adcs.stream, verify.streamed): a run flown in segments and streamed
+"""Long runs (adcs.fly.segments, adcs.fly.stream, verify.streamed): a run flown in segments and streamed
 to disk equals the run flown in one piece bit for bit; a run stopped after a segment and
 resumed equals the uninterrupted one; requirements evaluated from the files equal the
 in-memory evaluation; memory holds one segment."""
@@ -9,19 +9,20 @@ import numpy as np
 import pytest
 import yaml
 
-import adcs.simulation
-from adcs.config.build import build
-from adcs.config.scenario_schema import Scenario
-from adcs.environment.precompute import precompute_environment
+import adcs.fly.simulation
 from adcs.environment.albedo import albedo_cells
-from adcs.run import record_to_signals
-from adcs.segments import segment_bounds, segment_inputs
-from adcs.simulation import fly
-from adcs.stream import StreamedSignals, fly_streamed, merge_windows, segment_path
+from adcs.environment.precompute import precompute_environment
+from adcs.fly.build import build
+from adcs.fly.run import record_to_signals
+from adcs.fly.segments import segment_bounds, segment_inputs
+from adcs.fly.simulation import fly
+from adcs.fly.stream import StreamedSignals, fly_streamed, merge_windows, segment_path
+from adcs.scenario.schema import Scenario
 from verify.cli import main
-from verify.evaluate import evaluate
+from verify.evaluate import evaluate, evaluate_batch
 from verify.requirements import Requirement
-from verify.streamed import evaluate_streamed, problem, summarise
+from verify.streamed import evaluate_batch_streamed, evaluate_streamed, problem, summarise
+from verify.verdicts import BatchVerdict
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -85,7 +86,7 @@ def test_a_run_stopped_after_a_segment_resumes_and_equals_the_uninterrupted_run(
 
 
 def test_a_stream_directory_of_another_run_is_refused(tmp_path):
-    from adcs.stream import StreamError
+    from adcs.fly.stream import StreamError
 
     _streamed(tmp_path, _brite(300.0, 170.0), stop_after=0)
     with pytest.raises(StreamError, match="another run"):
@@ -94,13 +95,13 @@ def test_a_stream_directory_of_another_run_is_refused(tmp_path):
 
 def test_record_and_environment_arrays_are_segment_sized(tmp_path, monkeypatch):
     sizes = []
-    allocate = adcs.simulation.allocate_record
+    allocate = adcs.fly.simulation.allocate_record
 
     def spy(n_members, n_samples, n_wheels, active):
         sizes.append(n_samples)
         return allocate(n_members, n_samples, n_wheels, active)
 
-    monkeypatch.setattr(adcs.simulation, "allocate_record", spy)
+    monkeypatch.setattr(adcs.fly.simulation, "allocate_record", spy)
     scenario = _brite(1000.0, 200.0)
     built = build(scenario, ROOT / "scenarios")
     assert built.inputs.environment.r_i_m.shape[0] == 201 and built.inputs.albedo.e_w_m2.shape[0] == 201
@@ -171,6 +172,15 @@ def test_requirements_evaluated_from_the_files_equal_the_in_memory_evaluation(tm
             assert mine.value == pytest.approx(theirs.value, rel=1e-12, abs=0.0), (req.metric, req.scope)
     per_orbit = evaluate_streamed(REQUIREMENTS[0][0], stream, summary)
     assert "worst of 2 orbits" in per_orbit.note
+    # one aggregate: a probability requirement is judged on the campaign, streamed or in memory
+    # (one member cannot show P >= 0.99 at 95 % confidence, although it passes)
+    statistical = _req(metric="max", signal="determination_error", limit={"value": 10, "unit": "deg"},
+                       probability=0.99, confidence=0.95)
+    mine, theirs = evaluate_batch_streamed(statistical, stream, summary), evaluate_batch(statistical, whole)
+    assert mine.members[0].verdict == theirs.members[0].verdict == "pass"
+    assert BatchVerdict(theirs.members).verdict == "pass"  # without the criterion it would pass
+    assert mine.verdict == theirs.verdict == "fail"
+    assert mine.pass_lower_bound == theirs.pass_lower_bound < 0.99
 
 
 def test_unsupported_requirements_on_a_streamed_run_are_named():
@@ -233,7 +243,7 @@ def test_a_run_over_the_memory_budget_is_pointed_to_streaming(monkeypatch):
 
 
 def test_the_100_day_campaign_passes_every_check_before_flying(tmp_path):
-    from verify.cli import prepare
+    from verify.plan import prepare
     from verify.streamed import check
 
     path = ROOT / "scenarios" / "long" / "brite_100day.yaml"

@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from adcs.config.build import build
+from adcs.fly.build import build
+from adcs.fly.run import load_scenario, record_to_signals
+from adcs.fly.simulation import fly
 from adcs.fsw.modes import MODE_ACTIVE, MODE_DETUMBLE, MODE_PASSIVE
-from adcs.run import load_scenario, record_to_signals
-from adcs.simulation import fly
 
 ORBIT = "canx45_disturbed_orbit.yaml"
 
@@ -39,7 +39,7 @@ def test_detumble_then_passive_then_active(scenario_variant):
     assert rate[0] > 2.5 and rate[2990] < 0.5 * rate[0], (rate[0], rate[2990])
     # active: the 30 deg slew is flown and settles (in the controller's view, from its estimate;
     # the true error adds the determination error)
-    from adcs.attitude import principal_angle
+    from adcs.core.attitude import principal_angle
 
     assert np.degrees(principal_angle(s["q_bt"][0][-1])) < 0.5 and np.degrees(s["attitude_error"][0][-1]) < 1.0
     assert np.abs(s["wheel_torque_cmd"][0][active]).max() > 0.0

@@ -8,11 +8,12 @@ import pytest
 import yaml
 
 import verify.campaign as campaign
-from adcs.config.build import build
-from adcs.config.units import DEG
-from adcs.run import record_to_signals
-from adcs.simulation import fly
-from verify.cli import main, prepare
+from adcs.core.units import DEG
+from adcs.fly.build import build
+from adcs.fly.run import record_to_signals
+from adcs.fly.simulation import fly
+from verify.cli import main
+from verify.plan import prepare
 from verify.statistics import clopper_pearson, lower_bound, members_needed
 
 
@@ -124,7 +125,7 @@ def test_a_statistical_requirement_is_judged_on_the_campaign(root, tmp_path):
 
 def test_a_crashing_member_is_an_error_with_its_seed_and_the_rest_complete(root, tmp_path, monkeypatch, capsys):
     real = campaign.run_scenario
-    from adcs.noise import member_keys
+    from adcs.core.noise import member_keys
 
     bad_key = member_keys(1, [2])[0]
 

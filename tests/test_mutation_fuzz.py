@@ -20,8 +20,7 @@ import sys
 from pathlib import Path
 
 import yaml
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
+from hypothesis import HealthCheck, given, settings, strategies as st
 
 from verify.cli import main
 
@@ -36,7 +35,7 @@ ORIGINAL = {name: yaml.safe_load(path.read_text()) for name, path in FILES.items
 NUMBERS = [math.inf, -math.inf, math.nan, -1.0, 0.0, 0, 1e300, -1e300, 1e-300, 1e12, 2**64, -(2**63), 0.5, 3]
 OTHER_VALUES = ["text", "", True, None, [], {}, [1, 2], {"a": 1}, "2024-02-30"]
 TEXT_BREAKS = [":", "[", "{", "}", "\t", "- ", "&a ", "*nope ", "!!python/object/apply:os.system ['true'] ", '"', "\x00", "  ", "\n  x: 1\n", "<<: 3\n"]
-BUDGET_GIB = "1.5"  # keeps every accepted mutation's flight short (adcs.config.budget)
+BUDGET_GIB = "1.5"  # keeps every accepted mutation's flight short (adcs.scenario.budget)
 
 
 def paths(node, prefix=()):

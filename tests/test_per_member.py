@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 import yaml
 
-from adcs.config.build import build
-from adcs.run import load_scenario, record_to_signals
-from adcs.simulation import fly
+from adcs.fly.build import build
+from adcs.fly.run import load_scenario, record_to_signals
+from adcs.fly.simulation import fly
 from verify.cli import main
 from verify.evaluate import evaluate, evaluate_batch
 from verify.requirements import RequirementFile

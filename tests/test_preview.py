@@ -1,4 +1,4 @@
-"""adcs.run.preview_signals: what requirements are checked against before flying must be what a
+"""adcs.fly.run.preview_signals: what requirements are checked against before flying must be what a
 flight records: the same channels with the same units and shapes past the time axis, and the
 same events."""
 
@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from adcs.config.build import build
-from adcs.run import load_scenario, preview_signals, run_scenario
+from adcs.fly.build import build
+from adcs.fly.run import load_scenario, preview_signals, run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 

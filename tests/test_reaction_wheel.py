@@ -10,11 +10,15 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from adcs.actuators.reaction_wheel import (
-    drive_from_config, member_drive, torque_loop_discretisation, unit_settling_time, wheel_motor_torque_into,
+    drive_from_config,
+    member_drive,
+    torque_loop_discretisation,
+    unit_settling_time,
+    wheel_motor_torque_into,
     wheel_speed_reading_into,
 )
-from adcs.config.scenario_schema import WheelSpec
-from adcs.noise import member_keys
+from adcs.core.noise import member_keys
+from adcs.scenario.schema import WheelSpec
 
 DT = 0.1
 
@@ -122,7 +126,7 @@ def test_tachometer_noise_and_quantisation():
 def test_momentum_is_conserved_with_the_full_wheel_model_on(root, scenario_variant):
     """Lag, Coulomb friction, drop-outs and viscous damping are internal torques: with no
     external torque the total angular momentum stays put in inertial space (RK4 error only)."""
-    from adcs.run import load_scenario, run_scenario
+    from adcs.fly.run import load_scenario, run_scenario
 
     def full_wheels(s):
         for w in s["spacecraft"]["wheels"]:

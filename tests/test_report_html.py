@@ -16,11 +16,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from adcs.run import load_scenario, run_scenario
+from adcs.core.signals import Event
+from adcs.fly.run import load_scenario, run_scenario
 from verify.output import safe_name as safe_id
 from verify.report.html import html_report
 from verify.report.parameters import effective_parameters
-from adcs.signals import Event
 from verify.report.run_plots import plot_attitude, plot_wheels
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from adcs.signals import Channel, Event, Signals
+from adcs.core.signals import Channel, Event, Signals
 from verify.evaluate import evaluate
 from verify.requirements import Requirement, statement
 

@@ -6,7 +6,7 @@ import zipfile
 
 import pytest
 
-import verify.cli
+import verify.execute
 from verify import result_cache
 from verify.cli import main
 
@@ -22,15 +22,15 @@ def cache(tmp_path, monkeypatch):
 
 @pytest.fixture
 def flights(monkeypatch):
-    """The number of flights adcs.run.run_scenario made through the CLI."""
+    """The number of flights adcs.fly.run.run_scenario made through the CLI."""
     calls = []
-    real = verify.cli.run_scenario
+    real = verify.execute.run_scenario
 
     def counting(*args, **kwargs):
         calls.append(args[1])
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(verify.cli, "run_scenario", counting)
+    monkeypatch.setattr(verify.execute, "run_scenario", counting)
     return calls
 
 
@@ -99,7 +99,7 @@ def test_a_corrupted_entry_is_ignored_and_replaced(scenario_variant, cache, flig
 
 
 def test_the_key_names_every_file_a_scenario_names(scenario_variant, root, tmp_path):
-    from adcs.run import load_scenario
+    from adcs.fly.run import load_scenario
 
     path = scenario_variant(SLEW)
     key = result_cache.run_key(path, load_scenario(path), seed=1, members=1, member=None)

@@ -4,9 +4,9 @@ member, momentum dumping and B-dot detumbling over orbits, and the recorded chan
 import numpy as np
 import pytest
 
-from adcs.config.build import build
-from adcs.run import load_scenario, record_to_signals, run_scenario
-from adcs.simulation import fly
+from adcs.fly.build import build
+from adcs.fly.run import load_scenario, record_to_signals, run_scenario
+from adcs.fly.simulation import fly
 
 ORBIT = "canx45_disturbed_orbit.yaml"
 ALL_SENSORS = {"gyro": {}, "magnetometer": {}, "star_tracker": {}, "sun_sensors": {}}
@@ -90,7 +90,7 @@ def test_dumping_pulls_the_wheel_momentum_to_its_bias_over_an_orbit(scenario_var
     assert np.abs(signals["dipole_b"][0]).max() <= 0.2 + 1e-15
     # the attitude loop holds the attitude meanwhile: the error it sees (from its estimate) stays
     # small; the true error adds the determination error (about 1 deg at most in eclipse)
-    from adcs.attitude import principal_angle
+    from adcs.core.attitude import principal_angle
 
     assert np.degrees(principal_angle(signals["q_bt"][0])).max() < 1.0
     assert np.degrees(signals["attitude_error"][0]).max() < 1.5

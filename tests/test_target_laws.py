@@ -23,15 +23,15 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings, strategies as st
 
-from adcs.attitude import attitude_angle_between, quat_from_axis_angle, quat_to_matrix, rotate
+from adcs.core.attitude import attitude_angle_between, quat_from_axis_angle, quat_to_matrix, rotate
 from adcs.fsw.guidance import (
     LAW_LVLH,
     LAW_QUATERNION,
     LAW_THRUST_MODIFIED,
     LAW_THRUST_ORIGINAL,
     LvlhLawConfig,
-    ThrustVectorLawConfig,
     TargetParams,
+    ThrustVectorLawConfig,
     quaternion_schedule,
     target_law_from_config,
     target_law_problems,

@@ -14,15 +14,17 @@ import math
 
 import numpy as np
 import pytest
+from scipy.stats import truncnorm
 
-from adcs.attitude import quat_from_axis_angle, quat_multiply
-from adcs.config.units import DEG, MILLI
+from adcs.core.attitude import quat_from_axis_angle, quat_multiply
+from adcs.core.noise import member_keys
+from adcs.core.units import DEG, MILLI
 from adcs.fsw.guidance import ThrustVectorLawConfig, target_law_from_config, targets_along
 from adcs.fsw.thrust_guidance import (
     PHASE_PRESETS,
     PHASES,
-    ThrustGuidanceConfig,
     ThrusterFirings,
+    ThrustGuidanceConfig,
     add_firings,
     body_x_inertial,
     generate,
@@ -30,8 +32,6 @@ from adcs.fsw.thrust_guidance import (
     thrust_events,
     thrust_guidance_from_config,
 )
-from adcs.noise import member_keys
-from scipy.stats import truncnorm
 
 SEED = 20260
 Q_IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
@@ -208,7 +208,7 @@ def test_configuration_errors():
 
 
 def _piecewise(times, values, t):
-    """Value in force at t (adcs.schedule semantics: last row with time <= t + 1e-9; zero before)."""
+    """Value in force at t (adcs.core.schedule semantics: last row with time <= t + 1e-9; zero before)."""
     i = np.searchsorted(times, t + 1e-9, side="right") - 1
     return np.where((i >= 0)[None, :, None], values[:, np.maximum(i, 0)], 0.0)
 
@@ -292,7 +292,7 @@ def test_sign_jumps_over_the_operating_profile():
     cross zero in that one step the rule negates a target that had not flipped (measured over
     20 members and a day: original 86 jumps per member-day, 71 of them at steps; modified 8.5,
     all but 0.05 at steps). Neither matters to this project's controller, whose error
-    quaternion takes eta >= 0 (adcs.attitude.error_quaternion_into)."""
+    quaternion takes eta >= 0 (adcs.core.attitude.error_quaternion_into)."""
     mu, radius = 3.986004418e14, 7.0e6
     n = math.sqrt(mu / radius**3)
     t = np.arange(0.0, 6 * 3600.0)

@@ -2,7 +2,7 @@
 the one vectorised simulator, each member's verdicts kept, the batch's statistics reported.
 
 Member m of a campaign is fully determined by (scenario, run seed, m): its dispersed
-parameters (adcs.config.dispersions) and its noise key (adcs.noise) derive from them, so it
+parameters (adcs.scenario.dispersions) and its noise key (adcs.core.noise) derive from them, so it
 flies the same in a batch of any size, in any chunk, on any worker, and alone
 (``--member m``). A campaign is flown in chunks of members sized to the memory budget
 (:func:`chunk_size`); only each member's verdicts (without their evidence) outlive a chunk.
@@ -18,12 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
-from adcs.config.budget import estimate_run_bytes
-from adcs.config.build import build, dispersion_reach
-from adcs.config.dispersions import Parameter, member_values, parameters, path_text, with_values
-from adcs.config.loader import ConfigError, FieldError, Marks, locate, validate
-from adcs.config.scenario_schema import Scenario
-from adcs.run import run_scenario
+from adcs.core.loader import ConfigError, FieldError, Marks, locate, validate
+from adcs.fly.build import build, dispersion_reach
+from adcs.fly.run import run_scenario
+from adcs.scenario.budget import estimate_run_bytes
+from adcs.scenario.dispersions import Parameter, member_values, parameters, path_text, with_values
+from adcs.scenario.schema import Scenario
 from verify.evaluate import criterion_of, evaluate
 from verify.statistics import clopper_pearson
 from verify.verdicts import ERROR, BatchVerdict, Verdict
@@ -81,7 +81,7 @@ class Draws:
 def draws_of(path: Path, raw: dict, marks: Marks, scenario: Scenario, seed: int) -> Draws | None:
     """The scenario's dispersions (None without any), each checked against what the simulator
     flies: moving a parameter by one scale of its distribution must change some member's
-    kernel input, and nothing the members of a batch share (adcs.config.build.dispersion_reach)."""
+    kernel input, and nothing the members of a batch share (adcs.fly.build.dispersion_reach)."""
     if not scenario.dispersions:
         return None
     params = parameters(scenario.dispersions, scenario.model_dump(exclude={"dispersions"}))
@@ -111,7 +111,7 @@ def chunk_size(scenario: Scenario, n_members: int) -> int:
     """Members per chunk: as many as CHUNK_BYTES of recording allows, at most MAX_CHUNK."""
     n_samples = scenario.simulation.duration_s / scenario.flight_software.control_period_s + 1.0
     size = lambda n: estimate_run_bytes(n, n_samples, len(scenario.spacecraft.wheels), scenario.optional_stages())  # noqa: E731
-    per_member = size(2) - size(1)  # what one more member records (adcs.config.budget)
+    per_member = size(2) - size(1)  # what one more member records (adcs.scenario.budget)
     return max(1, min(n_members, MAX_CHUNK, int(CHUNK_BYTES // per_member)))
 
 
@@ -156,7 +156,7 @@ def fly_scenarios(plan, members: list[Scenario] | None, lo: int, hi: int, seed: 
 
 
 def crashed(plan, draws, member: int, seed: int, exc: Exception) -> ChunkResult:
-    from adcs.noise import member_keys
+    from adcs.core.noise import member_keys
 
     note = (f"the flight of member {member} raised {type(exc).__name__}: {exc} (run seed {seed}, "
             f"noise key {int(member_keys(seed, [member])[0]):#018x}; rerun it alone with --member {member})")

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 import adcs
-from adcs._jit_cache import source_fingerprint
+from adcs.core.jit_cache import source_fingerprint
 from verify.campaign import ChunkResult, batch_verdicts, chunk_size, fly_members, merge
 from verify.output import write_bytes
 from verify.verdicts import Verdict

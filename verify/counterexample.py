@@ -3,14 +3,14 @@
 The file is the scenario file (``yaml.safe_load``: plain data, no code) in one of two forms:
 
 * ``values``: the counterexample's values written in at their parameter paths
-  (adcs.config.dispersions.with_values) and no ``dispersions``. Flown alone, the flight
+  (adcs.scenario.dispersions.with_values) and no ``dispersions``. Flown alone, the flight
   software is then designed on these values -- which is not what the members of a campaign
   fly (their controller, estimator and momentum law are designed on the nominal spacecraft,
-  adcs.config.build). For a parameter the flight software is not designed on (a sensor bias,
+  adcs.fly.build). For a parameter the flight software is not designed on (a sensor bias,
   the initial rate, wheel friction) the two are the same flight.
 * ``pinned``: the nominal values kept and each off-nominal deviation written as a zero-width
   dispersion (``uniform`` with low = high); a scenario whose every dispersion is pinned flies
-  as its one member (verify.cli.prepare), so the flight software stays designed on the
+  as its one member (verify.plan.prepare), so the flight software stays designed on the
   nominal, exactly as in the search. Used when the ``values`` file does not reproduce the
   failure (the inertia, the wheels' rotor inertia, axes or bias speed off nominal).
 
@@ -31,8 +31,9 @@ from pathlib import Path
 
 import yaml
 
-from adcs.config.dispersions import path_text, with_values
+from adcs.scenario.dispersions import path_text, with_values
 from verify.output import safe_name, write_bytes
+from verify.search_space import element_names, values_of
 
 
 def counterexample_path(out_dir: Path, scenario: Path, requirement: str) -> Path:
@@ -72,8 +73,6 @@ def values_data(scenario_path: Path, values: dict, target: Path, seed: int) -> d
 
 def pinned_dispersions(outcome) -> list[dict]:
     """One zero-width dispersion per coordinate off nominal (d != 0), at the element's own path."""
-    from verify.falsify import _element_names
-
     entries = []
     for c, d in zip(outcome.coords, outcome.counterexample.d):
         if float(d) == 0.0:
@@ -81,7 +80,7 @@ def pinned_dispersions(outcome) -> list[dict]:
         p = c.param
         texts = [path_text(path) for path in p.paths]
         if c.element is not None:
-            texts = [_element_names(p.nominal, t)[c.element] for t in texts]
+            texts = [element_names(p.nominal, t)[c.element] for t in texts]
         entry = {"parameter": texts[0] if len(texts) == 1 else texts, "distribution": "uniform", "low": float(d), "high": float(d)}
         if p.spec.unit is not None:
             entry["unit"] = p.spec.unit
@@ -127,9 +126,9 @@ def header(plan, outcome, command: str, target: Path, form: str, verdict, reprod
 
 def reproduce(path: Path, requirement: str):
     """Fly ``path`` as ``adcs-verify PATH`` does; the verdict of ``requirement``."""
-    from adcs.run import run_scenario
-    from verify.cli import prepare
+    from adcs.fly.run import run_scenario
     from verify.evaluate import evaluate
+    from verify.plan import prepare
 
     plan = prepare(path)
     sel = next(s for s in plan.selected if s.requirement.id == requirement)
@@ -140,8 +139,6 @@ def reproduce(path: Path, requirement: str):
 def write_confirmed(target: Path, plan, outcome, command: str, ev) -> tuple[str, object, bool]:
     """Write the counterexample of ``outcome`` to ``target`` (the ``values`` form, else the
     ``pinned`` one) and fly it; (form, verdict, reproduced). ``ev`` counts the flights."""
-    from verify.falsify import values_of
-
     values = values_of(plan.draws.params, outcome.coords, outcome.counterexample.d)
     forms = [("values", lambda: values_data(plan.path, values, target, plan.seed)),
              ("pinned", lambda: pinned_data(plan.path, outcome, target, plan.seed))]

@@ -3,7 +3,7 @@
 signal -> scope (a mask of samples) -> segments (the whole scope, each complete orbit, or each
 trigger's response window) -> the metric on each segment (verify.metrics) -> the worst segment's
 robustness is the verdict's margin (``always`` over segments). docs/requirements-language.md
-defines every step. The verifier reads signals only (adcs.signals); it never reaches into the
+defines every step. The verifier reads signals only (adcs.core.signals); it never reaches into the
 simulator.
 """
 
@@ -11,19 +11,32 @@ from __future__ import annotations
 
 import numpy as np
 
-from adcs.config.units import from_si, si_unit
-from adcs.signals import Signals
+from adcs.core.signals import Signals
+from adcs.core.units import from_si, si_unit
 from verify.metrics import METRICS, Measure, Segment
 from verify.requirements import Budget, Requirement, statement
 from verify.verdicts import ERROR, FAIL, UNTESTED, BatchVerdict, Verdict, compare
 from verify.windows import (
-    WindowError, intervals, longest_eclipse_s, observation_duration_s, orbit_masks, orbit_period_s, sample_at, scope_mask,
+    WindowError,
+    intervals,
+    longest_eclipse_s,
+    observation_duration_s,
+    orbit_masks,
+    orbit_period_s,
+    sample_at,
+    scope_mask,
 )
 
 
 def evaluate_batch(req: Requirement, signals: Signals) -> BatchVerdict:
     """Every member's verdict of ``req`` and their aggregate."""
-    return BatchVerdict([evaluate(req, signals, member=b) for b in range(signals.n_members)], criterion_of(req))
+    return batch_verdict(req, [evaluate(req, signals, member=b) for b in range(signals.n_members)])
+
+
+def batch_verdict(req: Requirement, verdicts: list[Verdict]) -> BatchVerdict:
+    """The members' verdicts of ``req`` and their aggregate, judged on the campaign when ``req``
+    states a probability (the one aggregate of in-memory and streamed runs)."""
+    return BatchVerdict(verdicts, criterion_of(req))
 
 
 def criterion_of(req: Requirement) -> tuple[float, float] | None:
@@ -34,11 +47,11 @@ def criterion_of(req: Requirement) -> tuple[float, float] | None:
 def evaluate(req: Requirement, signals: Signals, *, member: int = 0) -> Verdict:
     """The verdict of ``req`` on batch member ``member`` of ``signals``."""
     spec = METRICS[req.metric.type]
-    if req.signal not in signals:
-        return make_verdict(req, member, ERROR, note=f"signal {req.signal!r} was not recorded (available: {', '.join(sorted(signals.channels))})")
-    for state in ("q_bi", "omega_b"):
-        if state in signals and not np.all(np.isfinite(signals[state][min(member, signals[state].shape[0] - 1)])):
-            return make_verdict(req, member, ERROR, note=diverged_note(state))
+    diverged = next((state for state in STATES if state in signals
+                     and not np.all(np.isfinite(signals[state][min(member, signals[state].shape[0] - 1)]))), None)
+    refused = unevaluable(req, member, signals.channels, diverged)
+    if refused is not None:
+        return refused
     channel = signals.channels[req.signal]
     raw = np.asarray(channel.values[min(member, channel.values.shape[0] - 1)], dtype=float)
     if np.any(np.isinf(raw)):
@@ -85,8 +98,18 @@ def make_verdict(req: Requirement, member: int, kind: str, value_si=None, note="
     )
 
 
-def diverged_note(state: str) -> str:
-    return f"the run diverged or crashed: {state} has non-finite samples"
+#: the plant state channels whose non-finite samples mean a diverged or crashed run
+STATES = ("q_bi", "omega_b")
+
+
+def unevaluable(req: Requirement, member: int, recorded, diverged: str | None) -> Verdict | None:
+    """The ``error`` verdict of a requirement whose signal is not among the ``recorded``
+    channels, or of a run whose state channel ``diverged`` has non-finite samples; else None."""
+    if req.signal not in recorded:
+        return make_verdict(req, member, ERROR, note=f"signal {req.signal!r} was not recorded (available: {', '.join(sorted(recorded))})")
+    if diverged is not None:
+        return make_verdict(req, member, ERROR, note=f"the run diverged or crashed: {diverged} has non-finite samples")
+    return None
 
 
 def unit_problem(req: Requirement, signal_unit: str) -> str:

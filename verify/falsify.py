@@ -57,97 +57,18 @@ from pathlib import Path
 
 import numpy as np
 
-from adcs.config.dispersions import Parameter, leaves, path_text, rebuild
-from adcs.config.loader import ConfigError, FieldError, load_yaml, locate
+from adcs.core.loader import ConfigError, FieldError, load_yaml, locate
+from verify.plan import EXIT_NOT_ALL_PASS, EXIT_PASS, bad_input, guarded, prepare
+from verify.search_space import Coordinate, coordinates, values_of
 from verify.verdicts import FAIL, Verdict
 
-EXIT_NONE, EXIT_FOUND, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+EXIT_NONE, EXIT_FOUND = EXIT_PASS, EXIT_NOT_ALL_PASS  # no violation within the budget; a counterexample
 #: objective of a candidate that could not be judged (invalid, untested, error)
 PENALTY = 1e6
 #: bisection stops when the interval is below this fraction of the coordinate's range
 BISECT_TOL = 0.002
 #: points per bisection batch
 BISECT_POINTS = 7
-
-
-@dataclass(frozen=True)
-class Coordinate:
-    """One searched number: element ``element`` of parameter ``param``'s deviation (None: one
-    deviation for all its elements)."""
-
-    param: Parameter
-    element: int | None
-    name: str
-    lo: float
-    hi: float
-
-    @property
-    def ref(self) -> float:
-        """The nominal (d = 0), or the bound nearest it."""
-        return float(min(max(0.0, self.lo), self.hi))
-
-    @property
-    def unit(self) -> str:
-        return self.param.spec.unit or ""
-
-    @property
-    def nominal(self) -> float:
-        flat = leaves(self.param.nominal)
-        return flat[self.element or 0]
-
-    def value(self, d: float) -> float:
-        """This coordinate's parameter value at deviation ``d`` (the key's unit)."""
-        return _moved(self.nominal, d, self.param)
-
-
-def bounds(spec) -> tuple[float, float]:
-    """The searched support of a deviation: [low, high], or mean +- 3 sigma."""
-    if spec.distribution == "normal":
-        return spec.mean - 3.0 * spec.sigma, spec.mean + 3.0 * spec.sigma
-    return float(spec.low), float(spec.high)
-
-
-def _element_names(nominal, name: str) -> list[str]:
-    if isinstance(nominal, (list, tuple)):
-        return [n for i, e in enumerate(nominal) for n in _element_names(e, f"{name}[{i}]")]
-    return [name]
-
-
-def coordinates(params: list[Parameter]) -> list[Coordinate]:
-    """Every searched coordinate of a scenario's dispersed parameters (zero-width ones left out)."""
-    out = []
-    for p in params:
-        lo, hi = bounds(p.spec)
-        if not hi > lo:
-            continue
-        if p.n > 1 and p.spec.per_element:
-            out += [Coordinate(p, i, n, lo, hi) for i, n in enumerate(_element_names(p.nominal, p.name))]
-        else:
-            out.append(Coordinate(p, None, p.name, lo, hi))
-    return out
-
-
-def _moved(v: float, d: float, p: Parameter) -> float:
-    """A nominal element moved by deviation ``d`` (adcs.config.dispersions.Parameter.value's rule)."""
-    return v * (1.0 + d * p.factor / 100.0) if p.spec.unit == "%" else v + d * p.factor
-
-
-def values_of(params: list[Parameter], coords: list[Coordinate], d: np.ndarray) -> dict:
-    """{path text: value} of every dispersed parameter at deviations ``d`` (one per coordinate;
-    a parameter without a coordinate, of zero width, at its only deviation)."""
-    per_param: dict[int, list] = {}
-    for c, di in zip(coords, d):
-        per_param.setdefault(id(c.param), []).append((c.element, float(di)))
-    values = {}
-    for p in params:
-        nominal = leaves(p.nominal)
-        flat = list(nominal)
-        for element, di in per_param.get(id(p)) or [(None, bounds(p.spec)[0])]:
-            for i in (range(len(flat)) if element is None else [element]):
-                flat[i] = _moved(nominal[i], di, p)
-        value = rebuild(p.nominal, [float(v) for v in flat])
-        values |= {path_text(path): value for path in p.paths}
-    return values
 
 
 @dataclass
@@ -352,7 +273,7 @@ def shrink(ev: Evaluator, start: Eval, log) -> Eval:
 
 
 def falsify(plan, requirement: str, budget: int, log=None) -> Outcome:
-    """Search and shrink within ``budget`` simulations; ``plan`` from verify.cli.prepare (a
+    """Search and shrink within ``budget`` simulations; ``plan`` from verify.plan.prepare (a
     scenario with dispersions). The caller confirms the counterexample (verify.counterexample)."""
     log = log or (lambda msg: None)
     started = time.perf_counter()
@@ -414,11 +335,6 @@ def summary_table(outcome: Outcome, plan) -> str:
     return "\n".join(lines)
 
 
-def _bad(message: str) -> int:
-    print(f"adcs-verify: error: {message}", file=sys.stderr)
-    return EXIT_BAD_INPUT
-
-
 def falsify_main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(
         prog="adcs-verify falsify",
@@ -434,26 +350,18 @@ def falsify_main(argv: list[str]) -> int:
         parser.error(f"--budget={args.budget}: expected at least 1 simulation")
     if args.seed is not None and not 0 <= args.seed <= 2**63 - 1:
         parser.error(f"--seed={args.seed}: expected a whole number from 0 to 2**63 - 1")
-    log = lambda msg: print(msg, file=sys.stderr, flush=True)
-    try:
-        return _falsify(args, argv, log)
-    except Exception as exc:  # noqa: BLE001 - the contract: exit 3 and one line
-        from verify.cli import _internal_error
-
-        return _internal_error(exc, None)
+    log = lambda msg: print(msg, file=sys.stderr, flush=True)  # noqa: E731
+    return guarded(lambda: _falsify(args, argv, log))
 
 
 def _falsify(args, argv, log) -> int:
-    from verify.cli import prepare
     from verify.counterexample import counterexample_path, write_confirmed
     from verify.output import OutputDirError, check_output_dir, write_bytes
 
     try:
         plan = prepare(args.scenario, args.seed)
     except ConfigError as err:
-        for problem in err.problems:
-            print(f"adcs-verify: error: {problem.one_line()}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return bad_input([problem.one_line() for problem in err.problems])
     ids = [s.requirement.id for s in plan.selected]
     if args.requirement not in ids or plan.draws is None or not coordinates(plan.draws.params):
         _, marks = load_yaml(args.scenario)
@@ -465,11 +373,11 @@ def _falsify(args, argv, log) -> int:
                                                "(add a 'dispersions' list, docs/robustness.md)")
         else:
             err = FieldError(("dispersions",), "every dispersion has zero width: there is nothing to search")
-        return _bad(locate(args.scenario, marks, err).one_line())
+        return bad_input([locate(args.scenario, marks, err).one_line()])
     try:
         check_output_dir(args.out)
     except OutputDirError as err:
-        return _bad(str(err))
+        return bad_input([str(err)])
     outcome = falsify(plan, args.requirement, max(1, args.budget - 2), log)  # 2 left to confirm the file
     outcome.budget = args.budget
     command = "adcs-verify falsify " + " ".join(shlex.quote(a) for a in argv)

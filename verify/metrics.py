@@ -16,7 +16,7 @@ from typing import Callable
 
 import numpy as np
 
-from adcs.signals import Event
+from adcs.core.signals import Event
 from verify import temporal
 from verify.windows import intervals, sample_at
 

@@ -1,4 +1,4 @@
-"""Requirements checked against the scenario before anything flies (adcs.run.preview_signals):
+"""Requirements checked against the scenario before anything flies (adcs.fly.run.preview_signals):
 every signal, component, body axis, event, condition and unit a requirement names must be one the
 scenario produces, or the run is refused (exit 2) at the requirement's field."""
 
@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from adcs.config.loader import ConfigError, FieldError, Marks, locate
-from adcs.config.units import si_unit
-from adcs.signals import Signals
+from adcs.core.loader import ConfigError, FieldError, Marks, locate
+from adcs.core.signals import Signals
+from adcs.core.units import si_unit
 from verify.metrics import METRICS
 from verify.requirements import Budget, Requirement
 
@@ -109,6 +109,6 @@ def _condition_problem(condition: str, preview: Signals, events: set[str]) -> st
 
 
 def _units_of(quantity: str) -> list[str]:
-    from adcs.config.units import UNITS
+    from adcs.core.units import UNITS
 
     return [u for u, (_, si) in UNITS.items() if si == quantity]

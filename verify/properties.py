@@ -33,7 +33,6 @@ from pathlib import Path
 import numpy as np
 
 
-
 class Verdicts(dict):
     """{requirement id: Verdict} of one flight; ``.passed`` when every one passes."""
 
@@ -47,8 +46,8 @@ class Verdicts(dict):
 
 @lru_cache(maxsize=16)
 def _plan(path: str, mtime: float, seed: int | None):
-    from verify.cli import prepare
     from verify.falsify import coordinates
+    from verify.plan import prepare
 
     plan = prepare(Path(path), seed)
     if plan.draws is None:
@@ -83,7 +82,7 @@ class DispersedScenario:
 
     @property
     def valid(self) -> bool:
-        from adcs.config.loader import ConfigError
+        from adcs.core.loader import ConfigError
 
         try:
             self.scenario

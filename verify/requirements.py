@@ -18,8 +18,8 @@ from typing import Annotated, Literal, Union
 
 from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 
-from adcs.config.loader import ConfigModel as Strict, FieldError  # unknown keys, non-finite numbers refused
-from adcs.config.units import UNITS, si_unit, to_si
+from adcs.core.loader import ConfigModel as Strict, FieldError  # unknown keys, non-finite numbers refused
+from adcs.core.units import UNITS, si_unit, to_si
 
 #: conditions a scope may hold ``while`` (verify.windows.condition_mask gives their samples)
 CONDITIONS = ("sunlit", "eclipse", "umbra", "penumbra", "observing", "mode_detumble", "mode_passive", "mode_active")
@@ -27,7 +27,7 @@ CONDITIONS = ("sunlit", "eclipse", "umbra", "penumbra", "observing", "mode_detum
 
 class Quantity(Strict):
     value: float
-    unit: str = Field(description="one of adcs.config.units.UNITS")
+    unit: str = Field(description="one of adcs.core.units.UNITS")
 
     @field_validator("unit")
     @classmethod

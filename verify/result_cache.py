@@ -40,8 +40,8 @@ import numpy as np
 
 import adcs
 import verify
-from adcs._jit_cache import source_fingerprint, tree_fingerprint
-from adcs.run import file_sha256
+from adcs.core.jit_cache import source_fingerprint, tree_fingerprint
+from adcs.fly.run import file_sha256
 from verify.output import write_with
 from verify.verdicts import BatchVerdict, Verdict
 
@@ -213,5 +213,5 @@ def _plain(x):
 
 
 def _verify_fingerprint() -> str:
-    """The verify package's sources, as adcs._jit_cache fingerprints adcs's."""
+    """The verify package's sources, as adcs.core.jit_cache fingerprints adcs's."""
     return tree_fingerprint(Path(verify.__file__).resolve().parent)

@@ -1,4 +1,4 @@
-"""Requirements on a streamed run (adcs.stream), evaluated from its files a piece at a time, so
+"""Requirements on a streamed run (adcs.fly.stream), evaluated from its files a piece at a time, so
 memory holds one orbit's (or one segment's) samples of the channels a requirement reads.
 
 The same windows, segments and metrics as the in-memory evaluation (verify.evaluate), read
@@ -32,13 +32,20 @@ from pathlib import Path
 
 import numpy as np
 
-from adcs.signals import Signals
-from verify.evaluate import diverged_note, gap_count, judge, make_verdict, select, unit_problem
+from adcs.core.signals import Signals
+from verify.evaluate import batch_verdict, gap_count, judge, make_verdict, select, unevaluable, unit_problem
 from verify.metrics import METRICS, Measure, Segment
 from verify.requirements import Budget, Requirement
+from verify.run_record import RunRecord
 from verify.verdicts import ERROR, BatchVerdict, Verdict
 from verify.windows import (
-    WindowError, inverse_semi_major_axis, orbit_spans, period_of_inverse_a, sample_at, scope_mask, span_mask,
+    WindowError,
+    inverse_semi_major_axis,
+    orbit_spans,
+    period_of_inverse_a,
+    sample_at,
+    scope_mask,
+    span_mask,
 )
 
 #: metrics judged per orbit or per response window (each reads only its window's samples)
@@ -93,87 +100,112 @@ def summarise(stream) -> RunSummary:
 
 
 def evaluate_streamed(req: Requirement, stream, summary: RunSummary, *, member: int = 0) -> Verdict:
-    """The verdict of ``req`` on member ``member`` of a streamed run (module docstring)."""
+    """The verdict of ``req`` on member ``member`` of a streamed run (module docstring): the
+    checks, metrics and judgement of verify.evaluate on segments read from the files."""
     why = problem(req)
     if why:
         return make_verdict(req, member, ERROR, note=why)
-    if req.signal not in stream:
-        return make_verdict(req, member, ERROR, note=f"signal {req.signal!r} was not recorded (available: {', '.join(sorted(stream.channels))})")
-    for state, ok in summary.finite.items():
-        if not ok[min(member, ok.size - 1)]:
-            return make_verdict(req, member, ERROR, note=diverged_note(state))
-    problem_unit = unit_problem(req, stream.channels[req.signal].unit)
-    spec = METRICS[req.metric.type]
-    names, limit_si, limit = _names(req), req.limit.si, req.limit.value
-    events = [e for e in stream.events if e.member is None or e.member == member]
-    changes = sorted(e.time_s for e in events if req.signal in e.steps)
-    upon = "" if req.trigger is None else req.trigger.upon
-    triggers = [e for e in events if e.kind == upon]
-
-    def view(piece: Signals):
-        """(x, scope mask) of a piece of the run; raises WindowError like the in-memory scope."""
-        channel = piece[req.signal]
-        raw = np.asarray(channel[min(member, channel.shape[0] - 1)], dtype=float)
-        if np.any(np.isinf(raw)):
-            raise WindowError(f"signal {req.signal!r} has infinite samples")
-        return select(req, raw, spec.magnitude), scope_mask(req.scope, piece, member)
-
-    def segment(piece, x, mask, evs):
-        return Segment(piece.t_s, x, mask, evs, changes, req.signal, limit_si, upon)
-
-    def in_mask(piece, mask, e):
-        return bool(mask[min(sample_at(piece.t_s, e.time_s), piece.t_s.size - 1)]) and e.time_s <= stream.t_end + 1e-9
-
-    windowed = req.scope.per_orbit or (req.trigger is not None and req.trigger.for_ is not None)
+    diverged = next((state for state, ok in summary.finite.items() if not ok[min(member, ok.size - 1)]), None)
+    refused = unevaluable(req, member, stream.channels, diverged)
+    if refused is not None:
+        return refused
+    view = _View(req, stream, member)
     try:
-        gaps, pooled = 0, []
-        for piece in stream.pieces(names):
-            x, mask = view(piece)
-            gaps += gap_count(x, mask)
-            if not windowed:  # the pooled metrics read no events (problem())
-                pooled.append((gap_free_count(x, mask), spec.compute(req.metric, segment(piece, x, mask, []))))
+        gaps, pooled = view.gaps_and_pieces()
+        problem_unit = unit_problem(req, stream.channels[req.signal].unit)
         if problem_unit:
             return make_verdict(req, member, ERROR, note=problem_unit)
-        cut = ""
         if req.scope.per_orbit:
-            if summary.period_s is None:
-                raise WindowError("an orbit period needs the orbit (r_i, v_i), recorded only with an environment")
-            measures, starts = [], []
-            for a, b in orbit_spans(0.0, stream.t_end, summary.period_s):
-                piece = _read(stream, names, a, b)
-                x, mask = view(piece)
-                mask &= span_mask(piece.t_s, a, b)
-                measures.append(spec.compute(req.metric, segment(piece, x, mask, [e for e in triggers if in_mask(piece, mask, e)])))
-                starts.append(_first(piece.t_s, mask))
-        elif req.trigger is not None and req.trigger.for_ is not None:
-            delay = 0.0 if req.trigger.after is None else req.trigger.after.si
-            measures, starts, cuts = [], [], []
-            for e in triggers:
-                if e.time_s > stream.t_end + 1e-9:  # not in the scope (in_mask)
-                    continue
-                start, end = e.time_s + delay, e.time_s + delay + req.trigger.for_.si
-                piece = _read(stream, names, min(e.time_s, start), end)
-                x, mask = view(piece)
-                if not in_mask(piece, mask, e):
-                    continue
-                if end > stream.t_end + 1e-9:
-                    cuts.append(e.time_s)
-                    continue
-                mask &= (piece.t_s >= start - 1e-9) & (piece.t_s <= end + 1e-9)
-                measures.append(spec.compute(req.metric, segment(piece, x, mask, [])))
-                starts.append(_first(piece.t_s, mask))
-            if cuts:
-                cut = (f"{len(cuts)} {upon} response window(s) ran past the run's end and were left out "
-                       f"(at {', '.join(f'{c:g}' for c in cuts[:5])} s)")
+            (measures, starts), cut = view.per_orbit(summary.period_s), ""
+        elif view.windowed:
+            measures, starts, cut = view.response_windows()
         else:
-            measures, starts = [_pool(req.metric.type, pooled)], ["0"]
+            measures, starts, cut = [_pool(req.metric.type, pooled)], ["0"], ""
     except WindowError as err:
         return make_verdict(req, member, ERROR, note=str(err))
     bound = getattr(req.metric, "bound", None) or getattr(req.metric, "band", None)
-    evidence = {"level": spec.level, "metric_unit": spec.unit, "limit_si": limit_si, "streamed": True,
+    evidence = {"level": view.spec.level, "metric_unit": view.spec.unit, "limit_si": req.limit.si, "streamed": True,
                 "signal_unit": stream.channels[req.signal].unit, "bound_unit": None if bound is None else bound.unit,
-                "triggers": [e.time_s for e in triggers]}
-    return judge(req, member, measures, starts, cut, gaps, evidence, limit)
+                "triggers": [e.time_s for e in view.triggers]}
+    return judge(req, member, measures, starts, cut, gaps, evidence, req.limit.value)
+
+
+class _View:
+    """One requirement's view of one member of a streamed run: the pieces its segments are read
+    from, each masked by its scope as verify.evaluate masks the whole run."""
+
+    def __init__(self, req: Requirement, stream, member: int):
+        self.req, self.stream, self.member = req, stream, member
+        self.spec = METRICS[req.metric.type]
+        self.names = _names(req)
+        events = [e for e in stream.events if e.member is None or e.member == member]
+        self.changes = sorted(e.time_s for e in events if req.signal in e.steps)
+        self.upon = "" if req.trigger is None else req.trigger.upon
+        self.triggers = [e for e in events if e.kind == self.upon]
+        self.windowed = req.scope.per_orbit or (req.trigger is not None and req.trigger.for_ is not None)
+
+    def values(self, piece: Signals):
+        """(x, scope mask) of a piece of the run; raises WindowError like the in-memory scope."""
+        channel = piece[self.req.signal]
+        raw = np.asarray(channel[min(self.member, channel.shape[0] - 1)], dtype=float)
+        if np.any(np.isinf(raw)):
+            raise WindowError(f"signal {self.req.signal!r} has infinite samples")
+        return select(self.req, raw, self.spec.magnitude), scope_mask(self.req.scope, piece, self.member)
+
+    def measure(self, piece, x, mask, events) -> Measure:
+        segment = Segment(piece.t_s, x, mask, events, self.changes, self.req.signal, self.req.limit.si, self.upon)
+        return self.spec.compute(self.req.metric, segment)
+
+    def in_mask(self, piece, mask, e) -> bool:
+        return bool(mask[min(sample_at(piece.t_s, e.time_s), piece.t_s.size - 1)]) and e.time_s <= self.stream.t_end + 1e-9
+
+    def gaps_and_pieces(self) -> tuple[int, list[tuple[int, Measure]]]:
+        """One pass over the segments: the scope's gaps, and for a whole-run scope each piece's
+        (gap-free samples, measure) to pool (the pooled metrics read no events: problem())."""
+        gaps, pooled = 0, []
+        for piece in self.stream.pieces(self.names):
+            x, mask = self.values(piece)
+            gaps += gap_count(x, mask)
+            if not self.windowed:
+                pooled.append((gap_free_count(x, mask), self.measure(piece, x, mask, [])))
+        return gaps, pooled
+
+    def per_orbit(self, period_s: float | None) -> tuple[list[Measure], list[str]]:
+        """Each complete orbit's measure and first sample time."""
+        if period_s is None:
+            raise WindowError("an orbit period needs the orbit (r_i, v_i), recorded only with an environment")
+        measures, starts = [], []
+        for a, b in orbit_spans(0.0, self.stream.t_end, period_s):
+            piece = _read(self.stream, self.names, a, b)
+            x, mask = self.values(piece)
+            mask &= span_mask(piece.t_s, a, b)
+            measures.append(self.measure(piece, x, mask, [e for e in self.triggers if self.in_mask(piece, mask, e)]))
+            starts.append(_first(piece.t_s, mask))
+        return measures, starts
+
+    def response_windows(self) -> tuple[list[Measure], list[str], str]:
+        """Each trigger's response window [t + after, t + after + for] inside the scope, and a
+        note on the windows the run cut short."""
+        trigger = self.req.trigger
+        delay = 0.0 if trigger.after is None else trigger.after.si
+        measures, starts, cuts = [], [], []
+        for e in self.triggers:
+            if e.time_s > self.stream.t_end + 1e-9:  # not in the scope (in_mask)
+                continue
+            start, end = e.time_s + delay, e.time_s + delay + trigger.for_.si
+            piece = _read(self.stream, self.names, min(e.time_s, start), end)
+            x, mask = self.values(piece)
+            if not self.in_mask(piece, mask, e):
+                continue
+            if end > self.stream.t_end + 1e-9:
+                cuts.append(e.time_s)
+                continue
+            mask &= (piece.t_s >= start - 1e-9) & (piece.t_s <= end + 1e-9)
+            measures.append(self.measure(piece, x, mask, []))
+            starts.append(_first(piece.t_s, mask))
+        cut = (f"{len(cuts)} {self.upon} response window(s) ran past the run's end and were left out "
+               f"(at {', '.join(f'{c:g}' for c in cuts[:5])} s)") if cuts else ""
+        return measures, starts, cut
 
 
 def gap_free_count(x: np.ndarray, mask: np.ndarray) -> int:
@@ -213,17 +245,17 @@ def _first(t_s: np.ndarray, mask: np.ndarray) -> str:
 
 def evaluate_batch_streamed(req: Requirement, stream, summary: RunSummary) -> BatchVerdict:
     """Every member's verdict of ``req`` on a streamed run, and their aggregate."""
-    return BatchVerdict([evaluate_streamed(req, stream, summary, member=b) for b in range(stream.n_members)])
+    return batch_verdict(req, [evaluate_streamed(req, stream, summary, member=b) for b in range(stream.n_members)])
 
 
 def check(plan, run_name: str, out: Path | None) -> list[str]:
     """Problems of a streamed plan found before it flies (one line each): it needs --out, every
     selected requirement must be evaluable from the files (:func:`problem`), and the stream
     directory must not hold another run's segments."""
-    from adcs.config.loader import FieldError, locate
-    from adcs.run import file_sha256
-    from adcs.segments import frames_per_segment
-    from adcs.stream import StreamError, check_stream_dir, manifest_for
+    from adcs.core.loader import FieldError, locate
+    from adcs.fly.run import file_sha256
+    from adcs.fly.segments import frames_per_segment
+    from adcs.fly.stream import StreamError, check_stream_dir, manifest_for
 
     if plan.scenario.simulation.stream is None:
         return []
@@ -254,23 +286,17 @@ def stream_dir(out: Path, run_name: str) -> Path:
     return Path(out) / run_name / "stream"
 
 
-def execute_streamed(plan, run_name: str, out: Path, log) -> dict:
+def execute_streamed(plan, run_name: str, out: Path, log) -> RunRecord:
     """Fly a streamed plan into OUT/<run>/stream/ (resuming a killed run), evaluate its
-    requirements from the files; returns the run as verify.cli.execute does (no plots or findings)."""
+    requirements from the files; returns its record (no plots or findings)."""
     import adcs
-    from adcs.run import file_sha256
-    from adcs.stream import fly_streamed
-    from verify.report.parameters import effective_parameters
+    from adcs.fly.run import file_sha256
+    from adcs.fly.stream import fly_streamed
 
     provenance = {"scenario": str(plan.path), "scenario_sha256": file_sha256(plan.path), "seed": plan.built.seed,
                   "version": adcs.__version__}
     stream = fly_streamed(plan.built, plan.scenario, stream_dir(out, run_name), provenance, log=log)
     summary = summarise(stream)
-    return {
-        "name": run_name, "scenario": str(plan.path), "scenario_sha256": provenance["scenario_sha256"],
-        "seed": plan.built.seed, "spacecraft": plan.scenario.spacecraft.name, "description": plan.scenario.description,
-        "members": plan.built.n_members,
-        "results": [evaluate_batch_streamed(sel.requirement, stream, summary) for sel in plan.selected],
-        "selected": plan.selected, "findings": {}, "figures": {}, "parameters": effective_parameters(plan.scenario, plan.path),
-        "controller_design": None if plan.built.design is None else plan.built.design.summary(),
-    }
+    run = RunRecord.of(plan, run_name, provenance["scenario_sha256"])
+    run.results = [evaluate_batch_streamed(sel.requirement, stream, summary) for sel in plan.selected]
+    return run

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from adcs.core.signals import Event, Signals
 from adcs.environment.orbit import WGS72_MU_KM3_S2
-from adcs.signals import Event, Signals
 
 _EPS = 1e-9  # s: sample times are multiples of the control period; events fall on them
 

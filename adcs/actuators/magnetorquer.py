@@ -15,8 +15,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from adcs.batching import batched
-from adcs.channels import ChannelSpec
+from adcs.core.batching import batched
+from adcs.core.channels import ChannelSpec
 
 
 class MagnetorquerParams(NamedTuple):

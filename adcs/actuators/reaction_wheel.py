@@ -40,13 +40,13 @@ import numpy as np
 from numba import njit
 from scipy import linalg
 
-from adcs import derived_cache
-from adcs.batching import batched
-from adcs.channels import ChannelSpec
-from adcs.config.units import MILLI, RPM
-from adcs.noise import normal
+from adcs.core import derived_cache
+from adcs.core.batching import batched
+from adcs.core.channels import ChannelSpec
+from adcs.core.noise import normal
+from adcs.core.units import MILLI, RPM
 
-STREAM = 5001  # noise stream of the wheel tachometers (adcs.noise)
+STREAM = 5001  # noise stream of the wheel tachometers (adcs.core.noise)
 
 
 class WheelDrive(NamedTuple):
@@ -124,7 +124,7 @@ def drive_from_config(wheels, n_members: int, dt_s: float) -> WheelDrive:
         if w.torque_loop_settling_s is None:
             lags.append((np.eye(2), np.zeros(2), np.zeros(2), 1.0))
         else:
-            # from the set-up cache (adcs.derived_cache): a warm run skips unit_settling_time's
+            # from the set-up cache (adcs.core.derived_cache): a warm run skips unit_settling_time's
             # 400 001-point step response (40 ms)
             lag_inputs = (float(w.torque_loop_settling_s), float(w.torque_loop_damping_ratio), float(dt_s))
             lags.append(derived_cache.cached("torque_loop", lag_inputs, lambda: torque_loop_discretisation(*lag_inputs)))

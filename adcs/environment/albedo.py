@@ -123,7 +123,7 @@ def _rows_dot(a, n):
     """a @ n.T (samples x cells) summed term by term, a_0 n_0 + a_1 n_1 + a_2 n_2: elementwise, so
     each sample's products are bit for bit alike wherever it falls in a block. A BLAS product
     rounds a row by its position in the kernel's blocks (1 ulp), and a run precomputed in
-    segments (adcs.segments) would then differ from one precomputed whole."""
+    segments (adcs.fly.segments) would then differ from one precomputed whole."""
     return a[:, 0:1] * n[:, 0] + a[:, 1:2] * n[:, 1] + a[:, 2:3] * n[:, 2]
 
 

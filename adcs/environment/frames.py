@@ -79,7 +79,7 @@ _J2000_JD = 2451545.0
 # ----------------------------------------------------------------------------- time
 
 
-def _as_utc_naive(epoch: datetime) -> datetime:
+def as_utc_naive(epoch: datetime) -> datetime:
     """A naive datetime meaning UTC (aware datetimes are converted to UTC first)."""
     if not isinstance(epoch, datetime):
         raise TypeError(f"epoch={epoch!r}: expected a datetime")
@@ -94,14 +94,14 @@ def julian_dates(epoch_utc: datetime, t_s) -> tuple[np.ndarray, np.ndarray]:
     jd holds the epoch's 0h-UTC Julian day number (ends in .5), fr the day fraction (may exceed 1),
     so that jd + fr keeps ~1e-11 day (1 us) resolution.
     """
-    epoch = _as_utc_naive(epoch_utc)
+    epoch = as_utc_naive(epoch_utc)
     t = np.atleast_1d(np.asarray(t_s, dtype=np.float64))
     jd0, fr0 = jday(epoch.year, epoch.month, epoch.day, epoch.hour, epoch.minute,
                     epoch.second + epoch.microsecond * 1e-6)
     return np.full(t.shape, jd0), fr0 + t / 86400.0
 
 
-def _centuries(jd, fr) -> np.ndarray:
+def julian_centuries(jd, fr) -> np.ndarray:
     return ((np.asarray(jd, dtype=np.float64) - _J2000_JD) + np.asarray(fr, dtype=np.float64)) / 36525.0
 
 
@@ -112,7 +112,7 @@ def gmst_rad(jd_ut1, fr_ut1) -> np.ndarray:
     """
     jd = np.asarray(jd_ut1, dtype=np.float64)
     fr = np.asarray(fr_ut1, dtype=np.float64)
-    t = _centuries(jd, fr)
+    t = julian_centuries(jd, fr)
     # 876600 h * 3600 s/h * T = 86400 s * 36525 T = 86400 s * (days since J2000): whole turns + UT fraction.
     days = (jd - _J2000_JD) + fr
     frac_day = np.mod(days, 1.0)  # days since J2000 noon, fractional part -> 2 pi per day
@@ -154,7 +154,7 @@ def rot3(a) -> np.ndarray:
     return axis_rotation(2, a)
 
 
-def _apply(m: np.ndarray, v: np.ndarray) -> np.ndarray:
+def apply_matrices(m: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Batched matrix-vector product m (T,3,3) @ v (T,3) -> (T,3)."""
     return np.einsum("tij,tj->ti", m, v)
 
@@ -261,7 +261,7 @@ def lvlh_matrix(r_i_m, v_i_m_s) -> np.ndarray:
 
 def precession_j2000_to_mod(jd_tt, fr_tt) -> np.ndarray:
     """IAU-76 precession matrix P (T, 3, 3): r_mod = P @ r_j2000."""
-    t = _centuries(jd_tt, fr_tt)
+    t = julian_centuries(jd_tt, fr_tt)
     zeta = (2306.2181 * t + 0.30188 * t**2 + 0.017998 * t**3) * _ARCSEC
     theta = (2004.3109 * t - 0.42665 * t**2 - 0.041833 * t**3) * _ARCSEC
     z = (2306.2181 * t + 1.09468 * t**2 + 0.018203 * t**3) * _ARCSEC
@@ -274,7 +274,7 @@ def nutation_angles(jd_tt, fr_tt) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     Meeus ch. 22: dpsi = -17.20" sin(Om) - 1.32" sin(2L) - 0.23" sin(2L') + 0.21" sin(2 Om),
     deps = 9.20" cos(Om) + 0.57" cos(2L) + 0.10" cos(2L') - 0.09" cos(2 Om); mean obliquity eq. 22.2.
     """
-    t = _centuries(jd_tt, fr_tt)
+    t = julian_centuries(jd_tt, fr_tt)
     om = np.radians(125.04452 - 1934.136261 * t)
     lsun = np.radians(280.4665 + 36000.7698 * t)
     lmoon = np.radians(218.3165 + 481267.8813 * t)

@@ -31,7 +31,7 @@ from datetime import datetime
 
 import numpy as np
 
-from .frames import _as_utc_naive, ecef_to_geocentric, ecef_to_teme, teme_to_ecef
+from .frames import as_utc_naive, ecef_to_geocentric, ecef_to_teme, teme_to_ecef
 
 __all__ = ["IGRF_VALID_FROM", "IGRF_VALID_TO", "igrf_ecef_t", "igrf_teme_t", "spherical_to_ecef"]
 
@@ -41,7 +41,7 @@ CHUNK_POINTS = 20_000  # points per ppigrf call: ~200 MB of its working arrays, 
 #: each ppigrf call is padded (repeating its last point) to a multiple of this many points: its
 #: sum over the coefficients is a BLAS product whose last rows, past the kernel's unrolled
 #: blocks, round differently (1e-20 T); padded, every point is summed alike wherever it falls,
-#: so a segment's field is bit for bit the whole run's (adcs.segments)
+#: so a segment's field is bit for bit the whole run's (adcs.fly.segments)
 PAD_POINTS = 64
 _POLE_GUARD_DEG = 1e-7  # B_phi divides by sin(colatitude): keep points off the exact pole
 
@@ -64,7 +64,7 @@ def igrf_ecef_t(r_e_m, date: datetime) -> np.ndarray:
     """
     import ppigrf  # here, not at module import: it brings pandas (0.2 s), and runs without an orbit need neither
 
-    date = _as_utc_naive(date)
+    date = as_utc_naive(date)
     if not IGRF_VALID_FROM <= date <= IGRF_VALID_TO:
         raise ValueError(f"date={date.isoformat()}: IGRF-14 is defined from {IGRF_VALID_FROM.date()} "
                          f"to {IGRF_VALID_TO.date()}")

@@ -26,7 +26,7 @@ from datetime import datetime, timedelta
 import numpy as np
 from sgp4.api import SGP4_ERRORS, WGS72, Satrec
 
-from .frames import _as_utc_naive, julian_dates
+from .frames import as_utc_naive, julian_dates
 
 __all__ = [
     "WGS72_MU_KM3_S2",
@@ -141,7 +141,7 @@ def satrec_from_elements(
     if not 0.0 <= eccentricity < 1.0:
         raise ValueError(f"eccentricity={eccentricity}: expected 0 <= e < 1")
     n_rad_min = math.sqrt(WGS72_MU_KM3_S2 / a_km**3) * 60.0
-    epoch = _as_utc_naive(epoch_utc)
+    epoch = as_utc_naive(epoch_utc)
     jd, fr = julian_dates(epoch, 0.0)
     sat = Satrec()
     sat.sgp4init(

@@ -67,7 +67,7 @@ class EnvironmentTimeline:
 
 
 def satrec_from_config(orbit_cfg):
-    """sgp4 ``Satrec`` from an :class:`~adcs.config.environment_schema.OrbitConfig`."""
+    """sgp4 ``Satrec`` from an :class:`~adcs.environment.config.OrbitConfig`."""
     if orbit_cfg.tle is not None:
         return orbit.satrec_from_tle(orbit_cfg.tle[-2], orbit_cfg.tle[-1])
     if orbit_cfg.tle_name is not None:
@@ -95,7 +95,7 @@ def _check_floor(t, alt) -> None:
 def check_altitude(orbit_cfg, t_end_s: float, step_s: float = 60.0) -> None:
     """Propagate the orbit over [0, t_end_s] on a ``step_s`` grid and raise ValueError (as
     :func:`precompute_environment`) if it fails or dips below MIN_ALTITUDE_M: the check of a
-    run whose environment is precomputed segment by segment (adcs.segments), made before it
+    run whose environment is precomputed segment by segment (adcs.fly.segments), made before it
     flies. The height changes by less than 1 km in 60 s, far from the 100 km floor's margin."""
     sat = satrec_from_config(orbit_cfg)
     t = np.append(np.arange(0.0, t_end_s, step_s), t_end_s)
@@ -109,7 +109,7 @@ def precompute_environment(config, t_s, *, field_t_s: float | None = None) -> En
 
     t_s must be 1-D, finite and strictly increasing (the simulator's control-frame grid, 1 s).
     The field's coefficients are taken at one date, ``field_t_s`` after the start (default the
-    grid's midpoint): a run precomputed in segments (adcs.segments) passes its whole run's
+    grid's midpoint): a run precomputed in segments (adcs.fly.segments) passes its whole run's
     midpoint, and since every other model is evaluated sample by sample, each segment's rows
     are then bit for bit those of the whole run's grid. Raises ValueError when the orbit cannot
     be propagated (sgp4's error) or dips below MIN_ALTITUDE_M.

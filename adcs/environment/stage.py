@@ -15,12 +15,12 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from adcs.attitude import quat_to_matrix_into
-from adcs.batching import batched, shared
-from adcs.channels import ChannelSpec
-from adcs.config.units import MILLI
+from adcs.core.attitude import quat_to_matrix_into
+from adcs.core.batching import batched, shared
+from adcs.core.channels import ChannelSpec
+from adcs.core.schedule import schedule_index
+from adcs.core.units import MILLI
 from adcs.environment.disturbances import disturbance_torques_into
-from adcs.schedule import schedule_index
 
 
 class EnvironmentArrays(NamedTuple):
@@ -69,7 +69,7 @@ class EnvironmentRecord(NamedTuple):
     b_b: np.ndarray
 
 
-#: recorded only for runs with an environment; adcs.run names the rows of disturbance_torque_b
+#: recorded only for runs with an environment; adcs.fly.run names the rows of disturbance_torque_b
 ENVIRONMENT_CHANNELS = (
     ChannelSpec("disturbance_torque_b", (4, 3), "N m", "body",
                 "gravity-gradient, aero, SRP and magnetic torques at the frame start (rows)"),

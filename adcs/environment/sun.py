@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .frames import _apply, _centuries, mod_to_teme_matrix
+from .frames import apply_matrices, julian_centuries, mod_to_teme_matrix
 
 __all__ = ["AU_M", "sun_mod", "sun_teme"]
 
@@ -37,7 +37,7 @@ AU_M = 149597870700.0
 
 def sun_mod(jd, fr) -> tuple[np.ndarray, np.ndarray]:
     """Almanac sun, mean of date: unit vector (T, 3) and Earth-sun distance (T,) in m."""
-    t = _centuries(np.atleast_1d(jd), np.atleast_1d(fr))
+    t = julian_centuries(np.atleast_1d(jd), np.atleast_1d(fr))
     lam_m = 280.460 + 36000.771 * t
     m = np.radians(357.5291092 + 35999.05034 * t)
     lam = np.radians(lam_m + 1.914666471 * np.sin(m) + 0.019994643 * np.sin(2.0 * m))
@@ -50,5 +50,5 @@ def sun_mod(jd, fr) -> tuple[np.ndarray, np.ndarray]:
 def sun_teme(jd, fr) -> tuple[np.ndarray, np.ndarray]:
     """Sun in the inertial frame (TEME of date): unit vector (T, 3) and distance (T,) in m."""
     s_mod, d_m = sun_mod(jd, fr)
-    s = _apply(mod_to_teme_matrix(np.atleast_1d(jd), np.atleast_1d(fr)), s_mod)
+    s = apply_matrices(mod_to_teme_matrix(np.atleast_1d(jd), np.atleast_1d(fr)), s_mod)
     return s / np.linalg.norm(s, axis=-1, keepdims=True), d_m

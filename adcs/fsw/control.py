@@ -31,13 +31,13 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from adcs.attitude import error_quaternion_into
-from adcs.batching import batched, shared
-from adcs.channels import ChannelSpec
-from adcs.config.loader import ConfigError, FieldError
-from adcs.config.units import MILLI
+from adcs.core.attitude import error_quaternion_into
+from adcs.core.batching import batched, shared
+from adcs.core.channels import ChannelSpec
+from adcs.core.loader import ConfigError, FieldError
+from adcs.core.schedule import schedule_index
+from adcs.core.units import MILLI
 from adcs.fsw.design import ControllerDesign, cached_design
-from adcs.schedule import schedule_index
 
 CONTROLLER_FEEDBACK = 0
 CONTROLLER_OPEN_LOOP = 1

@@ -30,7 +30,7 @@ Import cost and the design cache: scipy.signal (place_poles, cont2discrete, butt
 and more), a third of a warm run's wall time, so it is imported only inside the functions that
 call it (scipy.linalg stays at the top: numba imports it anyway to find BLAS), and the flight
 software asks for its design through cached_design (adcs.fsw.control), which keeps every design
-it computes in the set-up cache beside the compiled kernels (adcs.derived_cache: keyed by the
+it computes in the set-up cache beside the compiled kernels (adcs.core.derived_cache: keyed by the
 method, every input exactly and the numpy, scipy and adcs source versions): a run of an
 unchanged design loads it in well under a millisecond and imports no scipy.signal. Chosen over
 a closed-form per-axis placement for the PD and PID designs (textbook for the double
@@ -47,8 +47,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
-from adcs import derived_cache
-from adcs.attitude import cross_matrix
+from adcs.core import derived_cache
+from adcs.core.attitude import cross_matrix
 
 _SOURCE = "GNB ADCS reference section 7"
 
@@ -508,7 +508,7 @@ def design_lqr(
         K = (R + B^T P B)^-1 B^T P A,   K_w = K[:, :3], K_e = K[:, 3:], K_i = 0,
     (A, B) = (Ad, Bd) of the plant with zero bias, or with the given bias if design_for_bias.
     ASSUMPTION: the reference gives the weights' ratios, not their scale. The scenario default
-    rate_weight = 1e-6 (SI: u in N m, w in rad/s, R = 1; adcs.config.scenario_schema) puts the
+    rate_weight = 1e-6 (SI: u in N m, w in rad/s, R = 1; adcs.scenario.schema) puts the
     CanX-4&5 closed-loop poles at wn ~ 0.18-0.20 rad/s, zeta ~ 0.71 (the bandwidth of the 30 s
     PD design); rate_weight = 1 gives |z| ~ 0.005-0.1, the "aggressive poles" the reference
     reports.
@@ -592,7 +592,7 @@ _DESIGNERS = {"pd": design_pd, "pid": design_pid, "lqr": design_lqr, "butterwort
 
 def cached_design(method: str, inertia_b, **inputs) -> ControllerDesign:
     """design_<method>(inertia_b, **inputs) ("pd", "pid", "lqr", "butterworth"), loaded from the
-    set-up cache (adcs.derived_cache) when the same inputs were designed before by the same
+    set-up cache (adcs.core.derived_cache) when the same inputs were designed before by the same
     versions, else designed and stored. A design that raises is not cached."""
     designer = _DESIGNERS[method]
     inputs_key = {"inertia_b": inertia_b, **inputs}

@@ -53,17 +53,15 @@ import math
 import numpy as np
 from numba import njit
 
-from adcs.attitude import quat_derivative, quat_multiply_into
+from adcs.core.attitude import quat_derivative, quat_multiply_into
 
 N_ERROR = 9  # [d_omega, d_theta, d_beta]
 N_NOMINAL = 10  # [omega, q, beta]
 
-SENSOR_GYRO = 0
-SENSOR_MAGNETOMETER = 1
-SENSOR_SUN = 2
-SENSOR_STAR_TRACKER = 3
-#: the measurement blocks, in the order of their codes
+#: the measurement blocks, in the order of their codes (the rows of the estimator's view of the
+#: sensors, adcs.fly.simulation); the sun sensors take the magnetometer's unit-vector rows
 SENSOR_NAMES = ("gyro", "magnetometer", "sun_sensors", "star_tracker")
+SENSOR_GYRO, SENSOR_MAGNETOMETER, SENSOR_SUN, SENSOR_STAR_TRACKER = range(len(SENSOR_NAMES))
 MAX_ROWS = 3 * len(SENSOR_NAMES)
 
 

@@ -40,13 +40,18 @@ from numba import njit
 from pydantic import Field, field_validator, model_validator
 
 from adcs.actuators.reaction_wheel import drive_from_config
-from adcs.attitude import quat_from_axis_angle, quat_multiply, quat_multiply_into, quat_to_matrix_into
-from adcs.batching import batched
-from adcs.channels import ChannelSpec
-from adcs.config.loader import ConfigModel, FieldError
-from adcs.config.units import ARCSEC, DEG, MILLI
+from adcs.core.attitude import quat_from_axis_angle, quat_multiply, quat_multiply_into, quat_to_matrix_into
+from adcs.core.batching import batched
+from adcs.core.channels import ChannelSpec
+from adcs.core.loader import ConfigModel, FieldError
+from adcs.core.units import ARCSEC, DEG, MILLI
 from adcs.fsw.ekf import (
-    N_ERROR, SENSOR_NAMES, cholesky_solve_into, kalman_update_into, measurement_rows_into, propagate_into,
+    N_ERROR,
+    SENSOR_NAMES,
+    cholesky_solve_into,
+    kalman_update_into,
+    measurement_rows_into,
+    propagate_into,
 )
 
 ESTIMATOR_TRUTH = 0
@@ -203,7 +208,7 @@ class EstimatorParams(NamedTuple):
     p0: np.ndarray  # (N, 9, 9)
 
 
-def _noise_sets(cfg: EkfConfig):
+def noise_sets(cfg: EkfConfig):
     """(condition_of_pattern (16,), sigma_meas (C, 4), sigma_process (C, 3)); set 0 is the base."""
     def process(spec):
         return np.array([spec.torque_mn_m * MILLI, spec.attitude_deg * DEG, spec.gyro_bias_deg_s * DEG])
@@ -237,7 +242,7 @@ def estimator_from_config(flight_software, sensors, wheels, plant_one, q_initial
         cfg_ekf, kind = cfg, ESTIMATOR_EKF
         order = cfg.cascade_order or default_order(fitted)  # fitted sensors only (checked by the scenario schema)
     inertia = plant_one.inertia_b if cfg_ekf.inertia_kg_m2 is None else np.array(cfg_ekf.inertia_kg_m2, dtype=float)
-    lookup, sigma_meas, sigma_process = _noise_sets(cfg_ekf)
+    lookup, sigma_meas, sigma_process = noise_sets(cfg_ekf)
     init = cfg_ekf.initial
     q0 = np.asarray(q_initial, dtype=float)
     if init.attitude_error is not None:
@@ -336,7 +341,7 @@ def true_error_into(x_est, omega_true, q_true, beta_true, q_tmp, out):
 def estimate_into(params, b, k, row, period_s, x_truth, beta_true, z, ref_i, valid, tau_cmd_prev, wheel_speed_prev, work,
                   lag_belief, u_steps, q_bi_est, omega_b_est, record):
     """Frame k of member b's estimator: writes q_bi_est, omega_b_est and the record's channels at
-    row ``row`` (k less the first frame of the record, adcs.simulation.fly_segment).
+    row ``row`` (k less the first frame of the record, adcs.fly.simulation.fly_segment).
 
     z (4, 4): each sensor's measurement at t_k in SENSOR order (directions unit), ref_i (4, 3)
     the on-board inertial references (field direction, sun), valid (4,) booleans; tau_cmd_prev
@@ -345,7 +350,7 @@ def estimate_into(params, b, k, row, period_s, x_truth, beta_true, z, ref_i, val
     u_steps (n_steps, 3) scratch for the modelled body torque per step (:func:`wheel_torques_into`);
     at k = 0 the filter is initialised from params.
     """
-    x, P, F, Phi, tmp, r, H, R_diag, S, PHt, K, IKH, rk4, q_tmp, C = work
+    x, P = work[0], work[1]
     if params.kind == 0:  # ESTIMATOR_TRUTH
         for i in range(3):
             omega_b_est[i] = x_truth[i]
@@ -359,26 +364,54 @@ def estimate_into(params, b, k, row, period_s, x_truth, beta_true, z, ref_i, val
         x[:] = params.x0[b]
         P[:, :] = params.p0[b]
     else:
-        h_w = q_tmp[0, 0:3]
-        h_w[:] = 0.0
-        for i in range(params.rotor_inertia.shape[1]):
-            hw = params.rotor_inertia[b, i] * wheel_speed_prev[i]
-            for j in range(3):
-                h_w[j] += hw * params.wheel_axes_b[b, i, j]
-        sp = params.sigma_process[b, params.condition_of_pattern[pattern]]
-        tau = q_tmp[1, 0:3]
-        tau[:] = sp[0]
-        wheel_torques_into(params, b, tau_cmd_prev, lag_belief, u_steps)
-        propagate_into(x, P, period_s, params.n_steps, params.inertia_b[b], params.inertia_inv_b[b], h_w, u_steps,
-                       tau, sp[1], sp[2], F, Phi, IKH, tmp, rk4)
-        if params.bias_on and math.floor(k * period_s / params.power_cycle_s) > math.floor((k - 1) * period_s / params.power_cycle_s):
-            for i in range(6, N_ERROR):  # the gyros were power-cycled: their bias is new
-                for j in range(N_ERROR):
-                    P[i, j] = params.p0[b, i, j]
-                    P[j, i] = params.p0[b, j, i]
+        _propagate_frame(params, b, k, period_s, pattern, tau_cmd_prev, wheel_speed_prev, work, lag_belief, u_steps)
+    _update_frame(params, b, row, pattern, z, ref_i, valid, work, record)
+    for i in range(3):
+        omega_b_est[i] = x[i]
+        record.gyro_bias_est[b, row, i] = x[7 + i]
+    for i in range(4):
+        q_bi_est[i] = x[3 + i]
+    for i in range(N_ERROR):
+        record.covariance_diag[b, row, i] = P[i, i]
+    record.q_bi_est[b, row] = q_bi_est
+    record.omega_b_est[b, row] = omega_b_est
+    record.sensors_used[b, row] = pattern
+    _record_true_error(params, b, row, x_truth, beta_true, work, record)
+
+
+@njit(cache=True, inline="always")
+def _propagate_frame(params, b, k, period_s, pattern, tau_cmd_prev, wheel_speed_prev, work, lag_belief, u_steps):
+    """Step 1 (and 4): propagate from t_{k-1} with the tachometer momentum and the modelled
+    delivered torque of frame k - 1; reset the bias covariance at a gyro power cycle."""
+    x, P, F, Phi, tmp, r, H, R_diag, S, PHt, K, IKH, rk4, q_tmp, C = work
+    h_w = q_tmp[0, 0:3]
+    h_w[:] = 0.0
+    for i in range(params.rotor_inertia.shape[1]):
+        hw = params.rotor_inertia[b, i] * wheel_speed_prev[i]
+        for j in range(3):
+            h_w[j] += hw * params.wheel_axes_b[b, i, j]
+    sp = params.sigma_process[b, params.condition_of_pattern[pattern]]
+    tau = q_tmp[1, 0:3]
+    tau[:] = sp[0]
+    wheel_torques_into(params, b, tau_cmd_prev, lag_belief, u_steps)
+    propagate_into(x, P, period_s, params.n_steps, params.inertia_b[b], params.inertia_inv_b[b], h_w, u_steps,
+                   tau, sp[1], sp[2], F, Phi, IKH, tmp, rk4)
+    if params.bias_on and math.floor(k * period_s / params.power_cycle_s) > math.floor((k - 1) * period_s / params.power_cycle_s):
+        for i in range(6, N_ERROR):  # the gyros were power-cycled: their bias is new
+            for j in range(N_ERROR):
+                P[i, j] = params.p0[b, i, j]
+                P[j, i] = params.p0[b, j, i]
+
+
+@njit(cache=True, inline="always")
+def _update_frame(params, b, row, pattern, z, ref_i, valid, work, record):
+    """Step 2: update with every valid sensor, monolithic (all blocks stacked at the prior) or
+    cascaded (one update per sensor in cascade order, each at the estimate the previous left);
+    records each block's innovation."""
+    x, P, F, Phi, tmp, r, H, R_diag, S, PHt, K, IKH, rk4, q_tmp, C = work
     sm = params.sigma_meas[b, params.condition_of_pattern[pattern]]
     innovation = record.innovation[b, row]
-    if params.update == 0:  # UPDATE_MONOLITHIC: stack every valid block at the prior
+    if params.update == 0:  # UPDATE_MONOLITHIC
         quat_to_matrix_into(x[3:7], C)
         m = 0
         for j in range(4):
@@ -391,7 +424,7 @@ def estimate_into(params, b, k, row, period_s, x_truth, beta_true, z, ref_i, val
                 m += 3
         if m > 0:
             kalman_update_into(x, P, r, H, R_diag, m, S, PHt, K, IKH, tmp, q_tmp)
-    else:  # UPDATE_CASCADED: one update per sensor, each at the estimate the previous left
+    else:  # UPDATE_CASCADED
         for j in range(4):
             s = params.order[j]
             if s >= 0 and valid[s]:
@@ -401,17 +434,13 @@ def estimate_into(params, b, k, row, period_s, x_truth, beta_true, z, ref_i, val
                     R_diag[i] = sm[s] * sm[s]
                     innovation[s, i] = r[i]
                 kalman_update_into(x, P, r, H, R_diag, 3, S, PHt, K, IKH, tmp, q_tmp)
-    for i in range(3):
-        omega_b_est[i] = x[i]
-        record.gyro_bias_est[b, row, i] = x[7 + i]
-    for i in range(4):
-        q_bi_est[i] = x[3 + i]
-    for i in range(N_ERROR):
-        record.covariance_diag[b, row, i] = P[i, i]
-    record.q_bi_est[b, row] = q_bi_est
-    record.omega_b_est[b, row] = omega_b_est
-    record.sensors_used[b, row] = pattern
-    # truth comparison (recorded only; the filter never reads it)
+
+
+@njit(cache=True, inline="always")
+def _record_true_error(params, b, row, x_truth, beta_true, work, record):
+    """The truth comparison, recorded only (the filter never reads it): the determination error
+    and its body components, and the NEES dx' P^-1 dx of the true error (6 or 9 states)."""
+    x, P, F, Phi, tmp, r, H, R_diag, S, PHt, K, IKH, rk4, q_tmp, C = work
     e = r[0:N_ERROR]
     angle = true_error_into(x, x_truth[0:3], x_truth[3:7], beta_true, q_tmp, e)
     record.determination_error[b, row] = angle

@@ -24,9 +24,10 @@ import numpy as np
 from numba import njit
 from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 
-from adcs.batching import batched, shared
-from adcs.channels import ChannelSpec
-from adcs.config.loader import ConfigModel
+from adcs.core.batching import batched, shared
+from adcs.core.channels import ChannelSpec
+from adcs.core.loader import ConfigModel
+from adcs.core.schedule import schedule_index, strictly_ascending
 from adcs.fsw.target_laws import (
     AXIS_NAMES,
     lvlh_frame_matrix,
@@ -35,8 +36,7 @@ from adcs.fsw.target_laws import (
     thrust_target_original_into,
     thrust_workspace,
 )
-from adcs.fsw.thrust_guidance import ThrustGuidanceConfig, ThrusterFirings, ThrustSchedule, thrust_guidance_from_config
-from adcs.schedule import schedule_index, strictly_ascending
+from adcs.fsw.thrust_guidance import ThrusterFirings, ThrustGuidanceConfig, ThrustSchedule, thrust_guidance_from_config
 
 __all__ = [
     "LAW_QUATERNION", "LAW_THRUST_ORIGINAL", "LAW_THRUST_MODIFIED", "LAW_LVLH", "LAW_NAMES",
@@ -289,8 +289,9 @@ def target_into(params, b, t_s, index, q_hold, r_i, v_i, q_prev, q_ti, omega_t_t
     """Member b's target at t_s into q_ti (4,) and its rate into omega_t_t (3,); returns the
     advanced row index. r_i, v_i (3,): position and velocity (inertial) at t_s; q_prev: the
     previous frame's target (q_hold at the first frame; must not alias q_ti), for the sign
-    continuity of the modified heuristic and of LVLH; work: :func:`target_workspace`, scratch
-    (its matrix holds C_mi for the modified heuristic, C_ti for the original and LVLH)."""
+    continuity of the modified heuristic and of LVLH, set to this target on return; work:
+    :func:`target_workspace`, scratch (its matrix holds C_mi for the modified heuristic, C_ti
+    for the original and LVLH)."""
     index = schedule_index(params.times, t_s, index)
     for r in range(3):
         omega_t_t[r] = 0.0
@@ -305,6 +306,7 @@ def target_into(params, b, t_s, index, q_hold, r_i, v_i, q_prev, q_ti, omega_t_t
         thrust_target_original_into(params.thrust_i[b, index], r_i, work[0], q_ti)
     else:
         lvlh_target_into(params.lvlh_c_to[b], r_i, v_i, q_prev, work[0], q_ti, omega_t_t)
+    q_prev[:] = q_ti
     return index
 
 
@@ -315,7 +317,6 @@ def _along_loop(params, b, t_s, r_i, v_i, q_hold, q_out, w_out):
     index = -1
     for k in range(t_s.shape[0]):
         index = target_into(params, b, t_s[k], index, q_hold, r_i[k], v_i[k], q_prev, q_out[k], w_out[k], work)
-        q_prev[:] = q_out[k]
 
 
 def targets_along(params: TargetParams, t_s, r_i, v_i, q_hold, *, member: int = 0) -> tuple[np.ndarray, np.ndarray]:

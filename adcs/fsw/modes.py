@@ -18,11 +18,13 @@ from __future__ import annotations
 from typing import Literal, NamedTuple
 
 import numpy as np
+from numba import njit
 from pydantic import Field
 
-from adcs.batching import shared
-from adcs.channels import ChannelSpec
-from adcs.config.loader import ConfigModel
+from adcs.core.batching import shared
+from adcs.core.channels import ChannelSpec
+from adcs.core.loader import ConfigModel
+from adcs.core.schedule import schedule_index
 
 MODE_DETUMBLE = 0
 MODE_PASSIVE = 1
@@ -59,3 +61,10 @@ def modes_from_config(rows) -> ModeSchedule:
         return ModeSchedule(shared([0.0]), shared([MODE_ACTIVE]))
     return ModeSchedule(shared([r.time_s for r in rows]), shared([MODE_NAMES.index(r.mode) for r in rows]))
 
+
+@njit(cache=True, inline="always")
+def mode_at(modes, t_s, index):
+    """(the schedule row in force at t_s, advanced from ``index``; the mode): active before the
+    first scheduled mode."""
+    index = schedule_index(modes.times, t_s, index)
+    return index, MODE_ACTIVE if index < 0 else int(modes.modes[index])

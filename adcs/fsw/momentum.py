@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from adcs.batching import batched
+from adcs.core.batching import batched
 
 LAW_NONE = 0
 LAW_DUMPING = 1

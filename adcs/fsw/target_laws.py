@@ -1,7 +1,7 @@
 """Target laws of the flight software: the target attitude q_ti from a thrust vector and the
 zenith (the CanX-4&5 control law, both of its heuristics), and from the orbit (LVLH pointing).
 
-Conventions (adcs.attitude): q = [e1 e2 e3 eta], q_ti represents C_ti (v_t = C_ti v_i, inertial
+Conventions (adcs.core.attitude): q = [e1 e2 e3 eta], q_ti represents C_ti (v_t = C_ti v_i, inertial
 -> target), C(q) = (eta^2 - e.e) 1 + 2 e e^T - 2 eta e^x, C(p (x) q) = C(p) C(q). The target
 frame t is where the body frame b should be: body +X on the thrust vector means C_ti^T x = T.
 
@@ -27,7 +27,7 @@ same rotation; they differ in how the quaternion is obtained:
 
 (a) original (the reference's first implementation): build C_ti as above, phi = arccos(x_i . T),
     and extract the quaternion by Grubin's formula with the sign eta = +1/2 sqrt(1 + tr C_ti)
-    (adcs.attitude.matrix_to_quat_grubin_into). Its failure modes are kept on purpose, they are
+    (adcs.core.attitude.matrix_to_quat_grubin_into). Its failure modes are kept on purpose, they are
     what the study is about: eta = cos(alpha/2) cos(phi/2) (a is perpendicular to x, so the
     cross term of q_tm (x) q_mi vanishes) goes to 0 where the target is a rotation by 180 deg,
     that is T -> -x_i (phi -> pi) or the zenith -> -Y_m (alpha -> +-pi); there the vector part
@@ -36,9 +36,9 @@ same rotation; they differ in how the quaternion is obtained:
     its negative whenever a smooth motion of T and r carries the rotation through 180 deg (alpha
     crosses the atan2 branch cut at +-pi as r drifts, or T passes near -x_i). arccos also
     loses half the digits of phi near 0 and pi (error ~ eps / sin(phi)).
-(b) modified (the reference's fix): q_mi from a and phi directly (adcs.attitude.
+(b) modified (the reference's fix): q_mi from a and phi directly (adcs.core.attitude.
     quat_from_axis_angle_into), r_m = C(q_mi) r, q_tm = [sin(alpha/2), 0, 0, cos(alpha/2)],
-    q_t = q_tm (x) q_mi (reference eq. 3.14 after Wertz; adcs.attitude.quat_multiply_into), then
+    q_t = q_tm (x) q_mi (reference eq. 3.14 after Wertz; adcs.core.attitude.quat_multiply_into), then
     sign continuity: if two or more components of q_t differ in sign (product < 0; a zero
     differs from nothing) from the previous target, q_t is negated (the same rotation). phi is
     computed here as atan2(|x_i x T|, x_i . T), equal to arccos(x_i . T) in exact arithmetic and
@@ -76,7 +76,7 @@ import math
 import numpy as np
 from numba import njit
 
-from adcs.attitude import (
+from adcs.core.attitude import (
     matrix_to_quat_grubin_into,
     matrix_to_quat_shepperd_into,
     quat_from_axis_angle_into,

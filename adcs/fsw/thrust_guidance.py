@@ -51,7 +51,7 @@ cycle, adjustments at 55, 57, 59 s, firing at 60 s) and the torque magnitude are
 every phase; the torque magnitude 0.05 mN m (ASSUMPTION) is a 40 mN cold-gas thrust with its
 line 1.25 mm off the centre of mass.
 
-Randomness (adcs.noise, stream STREAM): every draw is a uniform keyed by the member's noise key
+Randomness (adcs.core.noise, stream STREAM): every draw is a uniform keyed by the member's noise key
 and a counter, so member k of a batch draws what its single run draws and one element's draws
 do not move when another setting changes: shift of cycle c counters 2 c (theta) and 2 c + 1
 (w); adjustment j of cycle c ADJUST_COUNTER + 2 (c MAX_ADJUSTMENTS + j) (+1 for w); firing c
@@ -74,10 +74,10 @@ import numpy as np
 from numba import njit
 from pydantic import Field, field_validator, model_validator
 
-from adcs.batching import batched, shared
-from adcs.config.loader import ConfigModel, FieldError
-from adcs.config.units import DEG, MILLI
-from adcs.noise import uniform
+from adcs.core.batching import batched, shared
+from adcs.core.loader import ConfigModel, FieldError
+from adcs.core.noise import uniform
+from adcs.core.units import DEG, MILLI
 
 __all__ = [
     "STREAM", "PHASES", "PHASE_PRESETS", "ThrustGuidanceConfig", "GeneratorSettings", "ThrustSchedule",
@@ -85,7 +85,7 @@ __all__ = [
     "body_x_inertial", "shift_location_deg", "thrust_in_force",
 ]
 
-STREAM = 6001  # noise stream of the formation-flying target generator (adcs.noise)
+STREAM = 6001  # noise stream of the formation-flying target generator (adcs.core.noise)
 ADJUST_COUNTER = 1 << 60  # + 2 (c MAX_ADJUSTMENTS + j) (+ 1)
 FIRING_COUNTER = 1 << 61  # + c
 MAX_ADJUSTMENTS = 64
@@ -315,7 +315,7 @@ class ThrustEvent(NamedTuple):
 
 @njit(cache=True)
 def _uniforms_into(keys, stream, counters, out):
-    """out[n, j] = uniform(keys[n], stream, counters[j]) (adcs.noise)."""
+    """out[n, j] = uniform(keys[n], stream, counters[j]) (adcs.core.noise)."""
     for n in range(keys.shape[0]):
         for j in range(counters.shape[0]):
             out[n, j] = uniform(keys[n], stream, counters[j])
@@ -394,7 +394,7 @@ def generate(
 ) -> tuple[ThrustSchedule, ThrusterFirings]:
     """The thrust-vector schedule and the firings of the cycles that start before ``duration_s``
     (``whole_cycles``: that also end by it), for the members with noise keys ``member_keys`` (N,)
-    (adcs.noise.member_keys), each starting from its row of ``initial_thrust_i`` ((N, 3) or (3,),
+    (adcs.core.noise.member_keys), each starting from its row of ``initial_thrust_i`` ((N, 3) or (3,),
     normalised here). ``first_cycle``: the number of the first cycle in the draws' counters (a
     later phase of a mission continues the count, so its draws are its own)."""
     s = settings
@@ -498,7 +498,7 @@ def thrust_guidance_from_config(
 
 
 def _in_force(times: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Index of the row in force at each t (last times[i] <= t, with adcs.schedule's 1e-9 s
+    """Index of the row in force at each t (last times[i] <= t, with adcs.core.schedule's 1e-9 s
     tolerance), -1 before the first row."""
     return np.searchsorted(times, np.asarray(t) + 1e-9, side="right") - 1
 

@@ -25,7 +25,7 @@ That suffices because the filter's pass band (the reference quotes fc = 1.664 Hz
 |H| = 0.87; its half-power point is at 2.55 Hz) lies far above the ~0.1 Hz control bandwidth.
 The window being shorter than the frame also makes successive frames' noise independent.
 
-Noise (adcs.noise, stream STREAM): white noise counter 3 k + r; in-run bias counter
+Noise (adcs.core.noise, stream STREAM): white noise counter 3 k + r; in-run bias counter
 IN_RUN_COUNTER + r; on-off bias counter ON_OFF_COUNTER + 3 j + r, j = floor(t / hold).
 A saturated reading carries no flag: gyro_valid is 1 whenever the gyros are fitted (enabled).
 """
@@ -39,18 +39,18 @@ import numpy as np
 from numba import njit
 from pydantic import Field, field_validator, model_validator
 
-from adcs.batching import batched
-from adcs.channels import ChannelSpec
-from adcs.config.loader import ConfigModel
-from adcs.config.units import DEG, MILLI
-from adcs.noise import normal
+from adcs.core.batching import batched
+from adcs.core.channels import ChannelSpec
+from adcs.core.loader import ConfigModel
+from adcs.core.noise import normal
+from adcs.core.units import DEG, MILLI
 
 __all__ = [
     "STREAM", "GyroConfig", "GyroParams", "GyroRecord", "GYRO_CHANNELS", "gyro_from_config", "gyro_measure_into",
     "bartlett_taps", "bartlett_response", "bartlett_group_delay_s",
 ]
 
-STREAM = 2001  # noise stream of the rate gyros (adcs.noise)
+STREAM = 2001  # noise stream of the rate gyros (adcs.core.noise)
 IN_RUN_COUNTER = 1 << 60  # + axis
 ON_OFF_COUNTER = 1 << 61  # + 3 j + axis, j = floor(t / on_off_hold_s)
 
@@ -210,7 +210,7 @@ GYRO_CHANNELS = (
 def gyro_measure_into(params, b, k, row, t_s, key, omega_b, omega_b_dot, record):
     """Member b's gyro reading at frame k (time t_s, noise key ``key``) from the true rate
     omega_b (3,) and its time derivative omega_b_dot (3,) into record[b, row] (module docstring;
-    ``row``: k less the first frame of the record, adcs.simulation.fly_segment).
+    ``row``: k less the first frame of the record, adcs.fly.simulation.fly_segment).
     Not fitted: reading and bias 0, gyro_valid 0.
 
     One exit and no exception paths (error_model numpy): in this shape numba prunes the

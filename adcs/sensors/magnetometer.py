@@ -20,7 +20,7 @@ Availability: the sensor is read only while the radios are quiet, modelled as a 
 (the reference gives no figure; ASSUMPTION): read when t mod period < fraction * period. A frame
 without a reading records counts and b_b_meas 0 and mag_valid 0.
 
-Noise (adcs.noise, stream STREAM): counter 3 k + axis at frame k.
+Noise (adcs.core.noise, stream STREAM): counter 3 k + axis at frame k.
 """
 
 from __future__ import annotations
@@ -32,19 +32,19 @@ import numpy as np
 from numba import njit
 from pydantic import Field, field_validator
 
-from adcs.attitude import quat_from_axis_angle, quat_to_matrix, quat_to_matrix_into, rotate_into
-from adcs.batching import batched
-from adcs.channels import ChannelSpec
-from adcs.config.loader import ConfigModel
-from adcs.config.units import DEG, to_si
-from adcs.noise import normal
+from adcs.core.attitude import quat_from_axis_angle, quat_to_matrix, quat_to_matrix_into, rotate_into
+from adcs.core.batching import batched
+from adcs.core.channels import ChannelSpec
+from adcs.core.loader import ConfigModel
+from adcs.core.noise import normal
+from adcs.core.units import DEG, to_si
 
 __all__ = [
     "STREAM", "MagnetometerConfig", "MagnetometerParams", "MagnetometerRecord", "MAGNETOMETER_CHANNELS",
     "magnetometer_from_config", "magnetometer_measure_into", "misalignment_matrix",
 ]
 
-STREAM = 3001  # noise stream of the magnetometer (adcs.noise)
+STREAM = 3001  # noise stream of the magnetometer (adcs.core.noise)
 TESLA_PER_UT = to_si(1.0, "uT")
 
 Vector3 = tuple[float, float, float]
@@ -203,7 +203,7 @@ MAGNETOMETER_CHANNELS = (
 def magnetometer_measure_into(params, b, k, row, t_s, key, q_bi, b_i_t, record):
     """Member b's reading at frame k (time t_s, noise key ``key``) for the true attitude q_bi (4,)
     and the inertial field b_i_t (3,, tesla) into record[b, row] (module docstring; ``row``: k less
-    the first frame of the record, adcs.simulation.fly_segment).
+    the first frame of the record, adcs.fly.simulation.fly_segment).
 
     Straight-line, then a final blanking of unread frames, and no exception paths (error_model
     numpy): in this shape numba prunes the reference counting of every array view taken here,

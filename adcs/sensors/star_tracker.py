@@ -6,7 +6,7 @@ modelled as simple noise):
     q_bi_meas = normalise( dq(theta) (x) q_bi ),   theta_r = sigma_r n_r,  n_r ~ N(0, 1)
 
 dq(theta) the rotation by |theta| about theta / |theta|, in body axes (C(q_bi_meas) =
-C(dq) C_bi; adcs.attitude conventions), drawn anew each frame; the sign is chosen eta >= 0.
+C(dq) C_bi; adcs.core.attitude conventions), drawn anew each frame; the sign is chosen eta >= 0.
 st_error is the principal angle between measured and true attitude (= |theta|).
 
 Exclusions (ASSUMPTION: the reference gives none; a star camera is blinded by the sun and by the
@@ -20,7 +20,7 @@ R_E = 6378.137 km (a sphere). An occulted sun lies inside the Earth's disc, so e
 rule of their own. A zero sun or position vector (free-space runs) excludes nothing. Moon and
 rate-dependent (smearing) drop-outs are not modelled.
 
-Noise (adcs.noise, stream STREAM): counter 3 k + axis at frame k.
+Noise (adcs.core.noise, stream STREAM): counter 3 k + axis at frame k.
 """
 
 from __future__ import annotations
@@ -32,23 +32,27 @@ import numpy as np
 from numba import njit
 from pydantic import Field, field_validator
 
-from adcs.attitude import (
-    error_quaternion_into, quat_from_axis_angle_into, quat_multiply_into, quat_normalize_into, quat_to_matrix_into,
+from adcs.core.attitude import (
+    error_quaternion_into,
+    quat_from_axis_angle_into,
+    quat_multiply_into,
+    quat_normalize_into,
+    quat_to_matrix_into,
     rotate_into,
 )
-from adcs.batching import batched
-from adcs.channels import ChannelSpec
-from adcs.config.loader import ConfigModel
-from adcs.config.units import ARCSEC, DEG
+from adcs.core.batching import batched
+from adcs.core.channels import ChannelSpec
+from adcs.core.loader import ConfigModel
+from adcs.core.noise import normal
+from adcs.core.units import ARCSEC, DEG
 from adcs.environment.shadow import EARTH_RADIUS_M
-from adcs.noise import normal
 
 __all__ = [
     "STREAM", "StarTrackerConfig", "StarTrackerParams", "StarTrackerRecord", "STAR_TRACKER_CHANNELS",
     "star_tracker_from_config", "star_tracker_measure_into",
 ]
 
-STREAM = 4001  # noise stream of the star tracker (adcs.noise)
+STREAM = 4001  # noise stream of the star tracker (adcs.core.noise)
 
 Vector3 = tuple[float, float, float]
 
@@ -145,7 +149,7 @@ def _angle(u, v):
 def star_tracker_measure_into(params, b, k, row, key, q_bi, r_i_m, sun_i, record):
     """Member b's star-tracker output at frame k (noise key ``key``) for the true attitude q_bi
     (4,), the position r_i_m (3,, m) and the sun direction sun_i (3,) into record[b, row]
-    (``row``: k less the first frame of the record, adcs.simulation.fly_segment).
+    (``row``: k less the first frame of the record, adcs.fly.simulation.fly_segment).
 
     Straight-line, then a final blanking of excluded frames, and no exception paths
     (error_model numpy): in this shape numba prunes the reference counting of every array view

@@ -43,7 +43,7 @@ two figures disagree for a pinhole over 256 pixels: +-45 deg calibration sweeps 
 p >= h tan 45 / 128 (7.8 um at 1.0 mm), i.e. 0.45 deg per pixel. The 0.3-0.4 deg resolution is
 kept here; set pixel_pitch_um to 7.8 for the +-45 deg field of view.
 
-Noise (adcs.noise, stream STREAM): CSS face f counter k DRAWS_PER_FRAME + f, FSS centroid x, y
+Noise (adcs.core.noise, stream STREAM): CSS face f counter k DRAWS_PER_FRAME + f, FSS centroid x, y
 counters k DRAWS_PER_FRAME + 6, + 7 (drawn only when the standard deviation is non-zero).
 """
 
@@ -56,12 +56,12 @@ import numpy as np
 from numba import njit
 from pydantic import Field, field_validator
 
-from adcs.batching import batched
-from adcs.channels import ChannelSpec
-from adcs.config.loader import ConfigModel
-from adcs.config.units import DEG
+from adcs.core.batching import batched
+from adcs.core.channels import ChannelSpec
+from adcs.core.loader import ConfigModel
+from adcs.core.noise import normal
+from adcs.core.units import DEG
 from adcs.environment.albedo import AU_M, SOLAR_IRRADIANCE_W_M2, AlbedoCells, albedo_cells, no_albedo
-from adcs.noise import normal
 
 __all__ = [
     "STREAM", "DRAWS_PER_FRAME", "FACE_NAMES", "FACE_SENSOR_AXES_B", "FineSunSensorConfig", "CoarseSunSensorConfig",
@@ -69,7 +69,7 @@ __all__ = [
     "sun_sensors_from_config", "albedo_from_config", "fss_measure", "sun_sensors_measure_into",
 ]
 
-STREAM = 1001  # noise stream of the sun sensors (adcs.noise)
+STREAM = 1001  # noise stream of the sun sensors (adcs.core.noise)
 DRAWS_PER_FRAME = 8  # 6 CSS faces, FSS centroid x and y
 N_FACES = 6
 FACE_NAMES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
@@ -271,7 +271,7 @@ def fss_measure(params, b, f, s0, s1, s2, noise_x_px, noise_y_px):
 def sun_sensors_measure_into(params, b, k, row, key, q_bi, sun_i, sun_distance_m, sunlit_fraction, albedo_u_i,
                              albedo_e_w_m2, record):
     """Read the six CSS, select and read one FSS, for member b at frame k; writes record.<field>[b, row]
-    (``row``: k less the first frame of the record, adcs.simulation.fly_segment).
+    (``row``: k less the first frame of the record, adcs.fly.simulation.fly_segment).
 
     q_bi (4,) true attitude, sun_i (3,) geocentric sun unit vector (inertial), sun_distance_m and
     sunlit_fraction scalars, albedo_u_i (M, 3) / albedo_e_w_m2 (M,) the frame's albedo cells
@@ -281,7 +281,7 @@ def sun_sensors_measure_into(params, b, k, row, key, q_bi, sun_i, sun_distance_m
     """
     if not params.enabled:
         return
-    e1, e2, e3, eta = q_bi[0], q_bi[1], q_bi[2], q_bi[3]  # C_bi = C(q_bi), adcs.attitude
+    e1, e2, e3, eta = q_bi[0], q_bi[1], q_bi[2], q_bi[3]  # C_bi = C(q_bi), adcs.core.attitude
     d = eta * eta - (e1 * e1 + e2 * e2 + e3 * e3)
     c00, c01, c02 = d + 2.0 * e1 * e1, 2.0 * (e1 * e2 + eta * e3), 2.0 * (e1 * e3 - eta * e2)
     c10, c11, c12 = 2.0 * (e2 * e1 - eta * e3), d + 2.0 * e2 * e2, 2.0 * (e2 * e3 + eta * e1)

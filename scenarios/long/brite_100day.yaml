@@ -1,6 +1,6 @@
 # BRITE-Toronto's observing campaign over 100 days (reference section 10): one slew to a new
 # star field at the start of every orbit and a 15 min observation 25 min later, 1470 orbits,
-# streamed to disk a day at a time (simulation.stream; adcs.stream). Everything else is
+# streamed to disk a day at a time (simulation.stream; adcs.fly.stream). Everything else is
 # scenarios/brite_observe.yaml: every model on, its ASSUMPTIONS stated there and repeated here.
 # Requirements: those a streamed run evaluates from its files (verify.streamed): AC.10,
 # AC.12 (per orbit) and DET-BRITE; AC.11 (stability over any 60 s of an observation) and AC.13
@@ -3049,7 +3049,7 @@ environment:
     max_days_from_epoch: 101
   shadow: {model: conical}
   disturbances:
-    # Defaults sized for the GNB bus (adcs/config/environment_schema.py states each):
+    # Defaults sized for the GNB bus (adcs/environment/config.py states each):
     # a 0.20 m cube, geometric centre [5, 3, 2] mm from the centre of mass, Cd 2.2,
     # reflectivities 0.1 specular / 0.1 diffuse, residual dipole 1e-3 A m^2 per axis.
     gravity_gradient: {enabled: true}

@@ -75,7 +75,7 @@ environment:
     # -45.4 deg, the first eclipse at t = 1581 s (after this run).
     tle_name: CANX-4
   shadow: {model: conical}
-  disturbances:   # all four at the defaults of adcs/config/environment_schema.py (as the missions)
+  disturbances:   # all four at the defaults of adcs/environment/config.py (as the missions)
     gravity_gradient: {enabled: true}
     aero: {enabled: true}
     srp: {enabled: true}

@@ -101,7 +101,7 @@ environment:
     tle_name: CANX-4
   shadow: {model: conical}
   disturbances:
-    # Defaults sized for the GNB bus (adcs/config/environment_schema.py states each):
+    # Defaults sized for the GNB bus (adcs/environment/config.py states each):
     # a 0.20 m cube, geometric centre [5, 3, 2] mm from the centre of mass, Cd 2.2,
     # reflectivities 0.1 specular / 0.1 diffuse, residual dipole 1e-3 A m^2 per axis.
     gravity_gradient: {enabled: true}

@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from adcs.config.environment_schema import (
-    DisturbancesConfig, EnvironmentConfig, OrbitConfig, disturbance_params_from_config)
+from adcs.environment.config import DisturbancesConfig, EnvironmentConfig, OrbitConfig, disturbance_params_from_config
 from adcs.environment.tle_catalog import load_tle
 
 NAME, L1, L2 = load_tle("CANX-2 (2017")

@@ -6,8 +6,8 @@ import numpy as np
 import ppigrf
 import pytest
 
-from adcs.config.environment_schema import EnvironmentConfig
 from adcs.environment import frames, magfield
+from adcs.environment.config import EnvironmentConfig
 from adcs.environment.precompute import precompute_environment
 
 

@@ -5,8 +5,8 @@ from datetime import datetime, timedelta
 import numpy as np
 import pytest
 
-from adcs.config.environment_schema import EnvironmentConfig
 from adcs.environment import frames
+from adcs.environment.config import EnvironmentConfig
 from adcs.environment.precompute import precompute_environment
 
 

@@ -4,11 +4,17 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from adcs.channels import allocate
-from adcs.config.units import DEG
-from adcs.noise import member_keys
+from adcs.core.channels import allocate
+from adcs.core.noise import member_keys
+from adcs.core.units import DEG
 from adcs.sensors.gyro import (
-    GYRO_CHANNELS, GyroConfig, GyroRecord, bartlett_group_delay_s, bartlett_response, bartlett_taps, gyro_from_config,
+    GYRO_CHANNELS,
+    GyroConfig,
+    GyroRecord,
+    bartlett_group_delay_s,
+    bartlett_response,
+    bartlett_taps,
+    gyro_from_config,
     gyro_measure_into,
 )
 

@@ -5,12 +5,16 @@ import pytest
 from pydantic import ValidationError
 from scipy.spatial.transform import Rotation
 
-from adcs.channels import allocate
-from adcs.config.units import DEG
-from adcs.noise import member_keys
+from adcs.core.channels import allocate
+from adcs.core.noise import member_keys
+from adcs.core.units import DEG
 from adcs.sensors.magnetometer import (
-    MAGNETOMETER_CHANNELS, MagnetometerConfig, MagnetometerRecord, magnetometer_from_config,
-    magnetometer_measure_into, misalignment_matrix,
+    MAGNETOMETER_CHANNELS,
+    MagnetometerConfig,
+    MagnetometerRecord,
+    magnetometer_from_config,
+    magnetometer_measure_into,
+    misalignment_matrix,
 )
 
 UT = 1e-6  # tesla per uT
@@ -19,7 +23,7 @@ MOUNT = Rotation.from_euler("xyz", [20.0, -35.0, 110.0], degrees=True)
 
 
 def _c(rotation):
-    """C (passive, adcs.attitude convention) of a scipy rotation: its matrix transposed."""
+    """C (passive, adcs.core.attitude convention) of a scipy rotation: its matrix transposed."""
     return rotation.as_matrix().swapaxes(-1, -2)
 
 

@@ -5,12 +5,16 @@ import pytest
 from pydantic import ValidationError
 from scipy.spatial.transform import Rotation
 
-from adcs.attitude import error_quaternion, quat_to_axis_angle
-from adcs.channels import allocate
-from adcs.config.units import ARCSEC, DEG
-from adcs.noise import member_keys
+from adcs.core.attitude import error_quaternion, quat_to_axis_angle
+from adcs.core.channels import allocate
+from adcs.core.noise import member_keys
+from adcs.core.units import ARCSEC, DEG
 from adcs.sensors.star_tracker import (
-    STAR_TRACKER_CHANNELS, StarTrackerConfig, StarTrackerRecord, star_tracker_from_config, star_tracker_measure_into,
+    STAR_TRACKER_CHANNELS,
+    StarTrackerConfig,
+    StarTrackerRecord,
+    star_tracker_from_config,
+    star_tracker_measure_into,
 )
 
 R_ORBIT = 7000e3
@@ -112,7 +116,7 @@ def test_sun_exclusion(boresight):
 
 
 def _c_all(rot):
-    return rot.as_matrix().swapaxes(-1, -2)  # C (adcs.attitude) = R^T of scipy
+    return rot.as_matrix().swapaxes(-1, -2)  # C (adcs.core.attitude) = R^T of scipy
 
 
 @pytest.mark.parametrize("boresight", [(0.0, 0.0, 1.0), (0.0, 1.0, 0.0)])

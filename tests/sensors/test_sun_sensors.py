@@ -5,8 +5,8 @@ import pydantic
 import pytest
 from scipy.spatial.transform import Rotation
 
-from adcs.attitude import matrix_to_quat_shepperd, quat_to_matrix
-from adcs.channels import allocate
+from adcs.core.attitude import matrix_to_quat_shepperd, quat_to_matrix
+from adcs.core.channels import allocate
 from adcs.environment import albedo as al
 from adcs.sensors import sun_sensors as ss
 

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pydantic
 
-from adcs.config.loader import _dotted  # the one dotted-path spelling
+from adcs.core.loader import dotted_path  # the one dotted-path spelling
 from verify.gates.tolerances import Tolerances
 
 FORMAT = "adcs-verify baseline 1"
@@ -86,7 +86,7 @@ def load_baseline(path: Path) -> dict[str, _Run]:
     try:
         document = _Document.model_validate(data)
     except pydantic.ValidationError as exc:
-        raise BaselineError([f"{path}: {_dotted(e['loc']) or '<document>'}: {e['msg']}"
+        raise BaselineError([f"{path}: {dotted_path(e['loc']) or '<document>'}: {e['msg']}"
                              for e in exc.errors(include_url=False)]) from None
     if document.format != FORMAT:
         raise BaselineError([f"{path}: format: {document.format!r} is not {FORMAT!r} (nor a results.json)"])
@@ -109,23 +109,23 @@ def check_runs(path: Path, baseline: dict[str, _Run], planned: list[tuple[str, s
         raise BaselineError(problems)
 
 
-def compare(baseline: dict[str, _Run], runs: list[dict], tolerances: Tolerances) -> list[Change]:
-    """One Change per requirement of each run (verify.cli.execute's) and per baseline
+def compare(baseline: dict[str, _Run], runs: list, tolerances: Tolerances) -> list[Change]:
+    """One Change per requirement of each run (verify.execute.execute's records) and per baseline
     requirement the run no longer has."""
     changes = []
     for run in runs:
-        before = {r.id: r for r in baseline[run["name"]].requirements}
-        now = [result.aggregate() for result in run["results"]]
+        before = {r.id: r for r in baseline[run.name].requirements}
+        now = [result.aggregate() for result in run.results]
         for v in now:
             old = before.get(v.id)
             if old is None:
-                changes.append(Change(run["name"], v.id, NEW, v.unit, v.value, None, v.margin, None, None))
+                changes.append(Change(run.name, v.id, NEW, v.unit, v.value, None, v.margin, None, None))
                 continue
             allowed = None if old.margin is None else tolerances.requirement(v.id).allowed(old.margin)
-            changes.append(Change(run["name"], v.id, _status(old.margin, v.margin, allowed), v.unit,
+            changes.append(Change(run.name, v.id, _status(old.margin, v.margin, allowed), v.unit,
                                   v.value, old.value, v.margin, old.margin, allowed))
         ids = {v.id for v in now}
-        changes += [Change(run["name"], r.id, REMOVED, r.unit, None, r.value, None, r.margin, None)
+        changes += [Change(run.name, r.id, REMOVED, r.unit, None, r.value, None, r.margin, None)
                     for r in before.values() if r.id not in ids]
     return changes
 

@@ -18,13 +18,13 @@ import sys
 from dataclasses import asdict
 from pathlib import Path
 
-from adcs.config.loader import ConfigError
-from verify.cli import EXIT_BAD_INPUT, EXIT_NOT_ALL_PASS, EXIT_PASS, _internal_error
+from adcs.core.loader import ConfigError
 from verify.gates.equivalence import EQUIVALENT, VIOLATED, SignalResult, Violation, compare_signal
 from verify.gates.recording import Recording, load_recording
 from verify.gates.tolerances import Tolerances
 from verify.output import OutputDirError, check_output_dir, safe_name, write_bytes, write_with
-from verify.report.results import _finite_tree, dumps  # JSON has no inf: null
+from verify.plan import EXIT_BAD_INPUT, EXIT_NOT_ALL_PASS, EXIT_PASS, guarded
+from verify.report.results import dumps, finite_tree  # JSON has no inf: null
 
 
 def main(argv: list[str]) -> int:
@@ -35,10 +35,7 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--signals", metavar="NAME,...", help="compare only these (default: every signal both record)")
     parser.add_argument("--out", type=Path, help="write equivalence.json and a plot per violated signal here")
     args = parser.parse_args(argv)  # usage errors exit 2
-    try:
-        return _compare(args, lambda msg: print(msg, file=sys.stderr, flush=True))
-    except Exception as exc:  # noqa: BLE001 - the contract: exit 3, a message, no bare traceback
-        return _internal_error(exc, args.out)
+    return guarded(lambda: _compare(args, lambda msg: print(msg, file=sys.stderr, flush=True)), args.out)
 
 
 def _compare(args, log) -> int:
@@ -90,7 +87,7 @@ def _compare(args, log) -> int:
                     r, a.t_s, a.channels[r.name], b.t_s, b.channels[r.name], tmp, (str(a.source), str(b.source))))
         document = {"a": str(a.source), "b": str(b.source), "tolerances": None if args.tolerances is None else str(args.tolerances),
                     "signals": [asdict(r) | {"plot": plots.get(r.name)} for r in results], **only}
-        write_bytes(args.out / "equivalence.json", dumps(_finite_tree(document)).encode())
+        write_bytes(args.out / "equivalence.json", dumps(finite_tree(document)).encode())
         log(f"wrote {args.out}/equivalence.json" + (f" and {len(plots)} plots" if plots else ""))
     return EXIT_PASS if all(r.status == EQUIVALENT for r in results) else EXIT_NOT_ALL_PASS
 

@@ -10,10 +10,19 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from adcs.config.loader import ConfigError
-from verify.gates.baseline import (REGRESSED, BaselineError, Change, baseline_document, changes_document,
-                                   changes_markdown, changes_text, check_runs, load_baseline)
-from verify.gates.baseline import compare as compare_baseline
+from adcs.core.loader import ConfigError
+from verify.gates.baseline import (
+    REGRESSED,
+    BaselineError,
+    Change,
+    baseline_document,
+    changes_document,
+    changes_markdown,
+    changes_text,
+    check_runs,
+    compare as compare_baseline,
+    load_baseline,
+)
 from verify.gates.tolerances import Tolerances
 from verify.output import OutputDirError, check_output_file, write_bytes
 from verify.report.results import dumps
@@ -73,7 +82,7 @@ class Gate:
                 log(f"adcs-verify: {args.tolerances}: no baseline requirement of these scenarios is {rid!r}")
         return cls(args, tolerances, baseline), []
 
-    def compare(self, runs: list[dict]) -> None:
+    def compare(self, runs: list) -> None:
         if self.baseline is not None:
             self.changes = compare_baseline(self.baseline, runs, self.tolerances)
 
@@ -93,7 +102,7 @@ class Gate:
             return {}
         return {"baseline": changes_document(self.args.baseline, self.args.tolerances, self.changes)}
 
-    def finish(self, runs: list[dict], document: dict, version: str, log) -> None:
+    def finish(self, runs: list, document: dict, version: str, log) -> None:
         """Write the TAP file and the new baseline; say on stderr what regressed."""
         regressed = self.regressed()
         if self.args.tap is not None:

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from adcs.config.loader import ConfigError
-from adcs.signals import Signals
+from adcs.core.loader import ConfigError
+from adcs.core.signals import Signals
 
 _COLUMN = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
 

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from pydantic import Field
 
-from adcs.config.loader import ConfigModel, load_model
+from adcs.core.loader import ConfigModel, load_model
 
 
 @dataclass(frozen=True)

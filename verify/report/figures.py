@@ -7,7 +7,7 @@ from __future__ import annotations
 import io
 from dataclasses import replace
 
-from adcs.signals import Signals
+from adcs.core.signals import Signals
 from verify.evaluate import evaluate
 from verify.output import safe_name
 from verify.report.plots import plot_campaign, plot_environment, plot_estimation, plot_requirement, plot_sensors
@@ -20,13 +20,13 @@ def _png(draw) -> bytes:
     return buf.getvalue()
 
 
-def run_figures(run: dict, signals: Signals, scenario, members: list[int] | None = None) -> dict[str, bytes]:
+def run_figures(run, signals: Signals, scenario, members: list[int] | None = None) -> dict[str, bytes]:
     """{file name: PNG} for every requirement of ``run`` and the standard plots its signals allow;
     ``members``: the member numbers ``signals`` holds (default 0..N-1)."""
     name = scenario.name
     members = list(range(signals.n_members)) if members is None else members
     figures = {}
-    for result, selected in zip(run["results"], run["selected"]):
+    for result, selected in zip(run.results, run.selected):
         worst = result.worst
         if not worst.evidence:  # a campaign keeps no evidence: evaluate the member the signals hold
             index = members.index(worst.member) if worst.member in members else 0
@@ -44,7 +44,7 @@ def run_figures(run: dict, signals: Signals, scenario, members: list[int] | None
     return figures
 
 
-def campaign_figures(run: dict, scenario) -> dict[str, bytes]:
+def campaign_figures(run, scenario) -> dict[str, bytes]:
     """{mc_<id>.png: PNG}: the distribution of each requirement's value over the members."""
     return {f"mc_{safe_name(r.members[0].id)}.png": _png(lambda buf, r=r: plot_campaign(r, buf, scenario_name=scenario.name))
-            for r in run["results"]}
+            for r in run.results}

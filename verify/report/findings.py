@@ -1,6 +1,6 @@
 """Findings of a run beyond the requirement matrix: what the flight-software studies look at.
 
-From the recorded signals only (adcs.signals), per batch member:
+From the recorded signals only (adcs.core.signals), per batch member:
 - determination: RMS and maximum of ``determination_error``, in sunlight and in eclipse;
 - target continuity: frames where the target quaternion changes sign (q_ti,k . q_ti,k-1 < 0,
   the same attitude written with the other sign: harmless to the target, but the error
@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from adcs.signals import Signals
+from adcs.core.signals import Signals
 from verify.metrics import settling_time
 
 

@@ -29,27 +29,27 @@ def cell(result: BatchVerdict) -> str:
     return f"{v.verdict.upper()} {_num(v.value)} {v.unit} {v.comparison} {v.limit:.4g}{margin}{batch}"
 
 
-def _table(runs: list[dict]) -> tuple[list[str], list[list[tuple[str, str | None]]]]:
+def _table(runs: list) -> tuple[list[str], list[list[tuple[str, str | None]]]]:
     """Headers and rows of (text, verdict) cells."""
     ids = []
     for run in runs:
-        ids += [r.members[0].id for r in run["results"] if r.members[0].id not in ids]
-    headers = ["requirement"] + [run["name"] for run in runs]
+        ids += [r.members[0].id for r in run.results if r.members[0].id not in ids]
+    headers = ["requirement"] + [run.name for run in runs]
     rows = []
     for rid in ids:
         row = [(rid, None)]
         for run in runs:
-            r = next((r for r in run["results"] if r.members[0].id == rid), None)
+            r = next((r for r in run.results if r.members[0].id == rid), None)
             row.append(("n/a", None) if r is None else (cell(r), r.verdict))
         rows.append(row)
     return headers, rows
 
 
-def _notes(runs: list[dict]) -> list[str]:
-    return [f"{run['name']} {r.members[0].id}: {r.aggregate().note}" for run in runs for r in run["results"] if r.aggregate().note]
+def _notes(runs: list) -> list[str]:
+    return [f"{run.name} {r.members[0].id}: {r.aggregate().note}" for run in runs for r in run.results if r.aggregate().note]
 
 
-def matrix_text(runs: list[dict], *, colour: bool = False) -> str:
+def matrix_text(runs: list, *, colour: bool = False) -> str:
     """Rows: requirement ids; columns: scenarios; notes below. ``colour``: ANSI colours by verdict."""
     headers, rows = _table(runs)
     widths = [max(len(c) for c in [h] + [r[i][0] for r in rows]) for i, h in enumerate(headers)]
@@ -64,7 +64,7 @@ def matrix_text(runs: list[dict], *, colour: bool = False) -> str:
         table = campaign_rows(run)
         if table:
             widths = [max(len(r[i]) for r in table) for i in range(len(table[0]))]
-            out += ["", f"campaign {run['name']}: {run['members']} members, seed {run['seed']}"]
+            out += ["", f"campaign {run.name}: {run.members} members, seed {run.seed}"]
             out += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in table]
     notes = _notes(runs)
     if notes:
@@ -72,16 +72,16 @@ def matrix_text(runs: list[dict], *, colour: bool = False) -> str:
     return "\n".join(out)
 
 
-def campaign_rows(run: dict) -> list[list[str]]:
+def campaign_rows(run) -> list[list[str]]:
     """A campaign's table (header first): per requirement the verdict, passes, the pass fraction
     with its Clopper-Pearson 95 % interval, the worst member and its margin, and the 5th, 50th
     and 95th percentiles of the value; [] for a run of one member."""
     from verify.campaign import monte_carlo_summary
 
-    if run.get("members", 1) <= 1:
+    if run.members <= 1:
         return []
     rows = [["requirement", "verdict", "passed", "pass fraction [95 % interval]", "worst member (margin)", "p5 / p50 / p95"]]
-    for r in run["results"]:
+    for r in run.results:
         mc = monte_carlo_summary(r)
         lo, hi = mc["ci95"]
         pct = mc["percentiles"]
@@ -92,7 +92,7 @@ def campaign_rows(run: dict) -> list[list[str]]:
     return rows
 
 
-def markdown_matrix(runs: list[dict]) -> str:
+def markdown_matrix(runs: list) -> str:
     """The matrix as a Markdown table (verdicts in bold), each requirement's statement and the
     notes below it."""
     headers, rows = _table(runs)
@@ -103,24 +103,24 @@ def markdown_matrix(runs: list[dict]) -> str:
         out.append("| " + " | ".join(cells) + " |")
     statements = {}
     for run in runs:
-        for r in run["results"]:
+        for r in run.results:
             statements.setdefault(r.members[0].id, (r.members[0].text, r.members[0].statement))
     out += ["", "Requirements:", ""] + [f"- **{rid}**: {esc(text.strip())} Checked as: `{st}`." for rid, (text, st) in statements.items()]
     for run in runs:
         table = campaign_rows(run)
         if table:
-            out += ["", f"Campaign {esc(run['name'])}: {run['members']} members, seed {run['seed']}:", "",
+            out += ["", f"Campaign {esc(run.name)}: {run.members} members, seed {run.seed}:", "",
                     "| " + " | ".join(table[0]) + " |", "|" + "---|" * len(table[0])]
             out += ["| " + " | ".join(esc(c) for c in r) + " |" for r in table[1:]]
     notes = _notes(runs)
     if notes:
         out += ["", "Notes:", ""] + [f"- {esc(n)}" for n in notes]
-    figures = [headline(run.get("findings", {})) for run in runs]
+    figures = [headline(run.findings) for run in runs]
     names = [name for rows in figures for name in rows]
     names = list(dict.fromkeys(names))
     if names:
         out += ["", "Headline figures (of the member each run's signals hold: 0, or a campaign's worst):", "",
                 "| figure | " + " | ".join(esc(h) for h in headers[1:]) + " |", "|" + "---|" * len(headers),
-                "| member | " + " | ".join(str(run.get("signals_members", [0])[0]) for run in runs) + " |"]
+                "| member | " + " | ".join(str(run.signals_members[0]) for run in runs) + " |"]
         out += ["| " + esc(n) + " | " + " | ".join(esc(rows.get(n, "-")) for rows in figures) + " |" for n in names]
     return "\n".join(out)

@@ -15,7 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from adcs.config.loader import _dotted, load_yaml  # the one dotted-path spelling (file:line: field:)
+from adcs.core.loader import dotted_path, load_yaml  # the one dotted-path spelling (file:line: field:)
 
 MARKER = "ASSUMPTION"
 
@@ -29,7 +29,7 @@ def effective_parameters(scenario_model, scenario_path: Path) -> list[dict]:
         pos = marks.keys.get(key)
         line = pos[0] if pos else None
         comment = _comment(lines, line) if line else ""
-        rows.append({"path": _dotted(key) or "", "value": value, "assumption": MARKER in comment, "comment": comment, "line": line})
+        rows.append({"path": dotted_path(key) or "", "value": value, "assumption": MARKER in comment, "comment": comment, "line": line})
     return rows
 
 

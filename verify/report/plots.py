@@ -11,8 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from adcs.config.units import from_si  # noqa: E402
-from adcs.signals import Signals  # noqa: E402
+from adcs.core.signals import Signals  # noqa: E402
+from adcs.core.units import from_si  # noqa: E402
 from verify.verdicts import Verdict  # noqa: E402
 from verify.windows import intervals  # noqa: E402
 
@@ -49,6 +49,24 @@ def plot_requirement(v: Verdict, signals: Signals, path, *, scenario_name: str) 
     t = signals.t_s
     unit = _display_unit(v, ev)
     y = from_si(np.asarray(ev["series_si"], dtype=float), unit)
+    _draw_signal_and_scope(ax, v, signals, y, unit)
+    _draw_overlays(ax, v, ev, unit)
+    _frame(ax, t, y, ev, unit)
+    if ev.get("overlays", {}).get("bands") and y.ndim == 1:
+        _band_inset(ax, t, y, ev["overlays"], unit)
+    ax.set_xlabel("time [s]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), fontsize=7, ncol=5, frameon=False)
+    if wide:
+        _per_event_histogram(fig.add_subplot(grid[0, 1]), v, per_event)
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)
+
+
+def _draw_signal_and_scope(ax, v: Verdict, signals: Signals, y: np.ndarray, unit: str) -> None:
+    """The signal the metric saw, the scope shaded (unless the whole run), the worst segment
+    darker, and the eclipses."""
+    ev, t = v.evidence, signals.t_s
     if y.ndim == 1:
         ax.plot(t, y, color="tab:blue", lw=1.2, label=f"{v.signal} [{unit}]")
     else:
@@ -65,10 +83,15 @@ def plot_requirement(v: Verdict, signals: Signals, path, *, scenario_name: str) 
         for i, (a, b) in enumerate(segments[worst_seg]):
             ax.axvspan(a, b, color="tab:blue", alpha=0.18, zorder=0, lw=0, label="worst segment" if i == 0 else None)
     if "sunlit_fraction" in signals:
-        _shade_eclipses(ax, t, signals["sunlit_fraction"][0])
+        shade_eclipses(ax, t, signals["sunlit_fraction"][0])
+
+
+def _draw_overlays(ax, v: Verdict, ev: dict, unit: str) -> None:
+    """Triggers, the limit as a level, the metric's bound, bands, deadlines, spans, per-event
+    markers and marks, and the worst point annotated."""
     o = ev.get("overlays", {})
     triggers = ev.get("triggers", [])
-    framed = len(o.get("windows", [])) > 3  # the axes will frame one window (below)
+    framed = len(o.get("windows", [])) > 3  # the axes will frame one window (_frame)
     if len(triggers) <= 40 or framed:  # more across the whole run would hide the signal
         for i, tt in enumerate(triggers):
             ax.axvline(tt, color="k", lw=0.6, ls=":", label="trigger" if i == 0 else None)
@@ -93,7 +116,15 @@ def plot_requirement(v: Verdict, signals: Signals, path, *, scenario_name: str) 
         ax.annotate(f"worst: {wy:.3g} {unit} at t = {worst_t:g} s", (worst_t, wy), xytext=(10, 14), textcoords="offset points",
                     fontsize=8, arrowprops={"arrowstyle": "->", "lw": 0.8})
         ax.plot([worst_t], [wy], "*", ms=10, color="tab:red")
+
+
+def _frame(ax, t: np.ndarray, y: np.ndarray, ev: dict, unit: str) -> None:
+    """The axes' limits: the worst of many windows, else the run, with a narrower scope's values
+    (and a short scope's span) framed."""
+    o = ev.get("overlays", {})
+    scope = ev.get("scope", [])
     windows = o.get("windows", [])
+    worst_t = ev.get("worst_time_s")
     if len(windows) > 3 and worst_t is not None:
         # many triggers: frame the worst (a guidance sequence of 90 slews is unreadable whole)
         a, b = next((w for w in windows if w[0] == worst_t), windows[0])
@@ -104,49 +135,49 @@ def plot_requirement(v: Verdict, signals: Signals, path, *, scenario_name: str) 
             ax.set_ylim(0, float(np.nanmax(y[shown])) * 1.1 or 1.0)
         ax.text(0.99, 0.02, f"the worst of {len(windows)} windows (trigger at t = {a:g} s)", ha="right", va="bottom",
                 transform=ax.transAxes, fontsize=8, color="0.3")
-    else:
-        ax.set_xlim(t[0], t[-1])
-        inside = np.zeros(t.size, dtype=bool)
-        for a, b in scope:
-            inside |= (t >= a) & (t <= b)
-        if scope != [(float(t[0]), float(t[-1]))] and inside.any():
-            # a narrower scope: frame the values it judged (a slew outside it would flatten them)
-            levels = [from_si(ev["limit_si"], unit)] if ev.get("level") and ev.get("metric_unit") == "signal" else []
-            levels += [from_si(o["bound"], unit)] if "bound" in o else []
-            lo, hi = np.nanmin(y[inside]), np.nanmax(y[inside])
-            lo, hi = min([lo] + levels), max([hi] + levels)
-            pad = 0.1 * (hi - lo) or 1.0
-            ax.set_ylim(lo - pad, hi + pad)
-            a, b = scope[0][0], scope[-1][1]
-            if b - a < 0.5 * (t[-1] - t[0]):  # a short scope: frame it, with some context either side
-                ax.set_xlim(max(float(t[0]), a - 0.15 * (b - a)), min(float(t[-1]), b + 0.15 * (b - a)))
-    if o.get("bands") and y.ndim == 1:
-        band_top = from_si(max(b for b, _, _ in o["bands"]), unit)
-        inset = ax.inset_axes([0.55, 0.4, 0.42, 0.33])
-        inset.plot(t, y, color="tab:blue", lw=1.0)
-        for band, a, b in o["bands"]:
-            inset.hlines(from_si(band, unit), a, b, colors="tab:green", linestyles="--")
-        for _, deadline in o.get("deadlines", []):
-            inset.axvline(deadline, color="tab:red", lw=0.8, ls="--")
-        inset.set_ylim(0, 3 * band_top)
-        inset.set_xlim(*ax.get_xlim())
-        inset.set_title("zoom on the band", fontsize=7)
-        inset.tick_params(labelsize=7)
-    ax.set_xlabel("time [s]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), fontsize=7, ncol=5, frameon=False)
-    if wide:
-        hx = fig.add_subplot(grid[0, 1])
-        values = from_si(np.array([val for _, val in per_event]), v.unit)
-        hx.hist(values, bins=min(30, max(5, len(values) // 3)), color="tab:blue", alpha=0.8)
-        hx.axvline(v.limit, color="tab:red", ls="--", label=f"limit {v.limit:.4g} {v.unit}")
-        hx.set_xlabel(f"per event [{v.unit}]")
-        hx.set_ylabel("events")
-        hx.set_title(f"{len(values)} events", fontsize=9)
-        hx.legend(fontsize=7)
-        hx.grid(True, alpha=0.3)
-    fig.savefig(path, dpi=110, format="png")
-    plt.close(fig)
+        return
+    ax.set_xlim(t[0], t[-1])
+    inside = np.zeros(t.size, dtype=bool)
+    for a, b in scope:
+        inside |= (t >= a) & (t <= b)
+    if scope != [(float(t[0]), float(t[-1]))] and inside.any():
+        # a narrower scope: frame the values it judged (a slew outside it would flatten them)
+        levels = [from_si(ev["limit_si"], unit)] if ev.get("level") and ev.get("metric_unit") == "signal" else []
+        levels += [from_si(o["bound"], unit)] if "bound" in o else []
+        lo, hi = np.nanmin(y[inside]), np.nanmax(y[inside])
+        lo, hi = min([lo] + levels), max([hi] + levels)
+        pad = 0.1 * (hi - lo) or 1.0
+        ax.set_ylim(lo - pad, hi + pad)
+        a, b = scope[0][0], scope[-1][1]
+        if b - a < 0.5 * (t[-1] - t[0]):  # a short scope: frame it, with some context either side
+            ax.set_xlim(max(float(t[0]), a - 0.15 * (b - a)), min(float(t[-1]), b + 0.15 * (b - a)))
+
+
+def _band_inset(ax, t: np.ndarray, y: np.ndarray, o: dict, unit: str) -> None:
+    """A zoom on the settling bands, with the deadlines."""
+    band_top = from_si(max(b for b, _, _ in o["bands"]), unit)
+    inset = ax.inset_axes([0.55, 0.4, 0.42, 0.33])
+    inset.plot(t, y, color="tab:blue", lw=1.0)
+    for band, a, b in o["bands"]:
+        inset.hlines(from_si(band, unit), a, b, colors="tab:green", linestyles="--")
+    for _, deadline in o.get("deadlines", []):
+        inset.axvline(deadline, color="tab:red", lw=0.8, ls="--")
+    inset.set_ylim(0, 3 * band_top)
+    inset.set_xlim(*ax.get_xlim())
+    inset.set_title("zoom on the band", fontsize=7)
+    inset.tick_params(labelsize=7)
+
+
+def _per_event_histogram(hx, v: Verdict, per_event: list) -> None:
+    """The per-event values against the limit."""
+    values = from_si(np.array([val for _, val in per_event]), v.unit)
+    hx.hist(values, bins=min(30, max(5, len(values) // 3)), color="tab:blue", alpha=0.8)
+    hx.axvline(v.limit, color="tab:red", ls="--", label=f"limit {v.limit:.4g} {v.unit}")
+    hx.set_xlabel(f"per event [{v.unit}]")
+    hx.set_ylabel("events")
+    hx.set_title(f"{len(values)} events", fontsize=9)
+    hx.legend(fontsize=7)
+    hx.grid(True, alpha=0.3)
 
 
 def _display_unit(v: Verdict, ev: dict) -> str:
@@ -157,7 +188,7 @@ def _display_unit(v: Verdict, ev: dict) -> str:
     return ev.get("bound_unit") or DISPLAY_UNIT.get(ev["signal_unit"], ev["signal_unit"])
 
 
-def _shade_eclipses(ax, t_s, sunlit, *, label=True):
+def shade_eclipses(ax, t_s, sunlit, *, label=True):
     """Umbra dark, penumbra light, from the sunlit fraction (1 sun, 0 umbra)."""
     dt = float(t_s[1] - t_s[0]) if t_s.size > 1 else 0.0
     for mask, colour, name in ((sunlit < 1e-9, "0.55", "umbra"), ((sunlit > 1e-9) & (sunlit < 1 - 1e-9), "0.8", "penumbra")):
@@ -209,7 +240,7 @@ def plot_environment(signals: Signals, path: Path, *, scenario_name: str, member
         mag = np.linalg.norm(signals[f"torque_{name}_b"][member], axis=-1)
         if np.any(mag > 0):
             ax.semilogy(t, mag * 1e6, color=colour, lw=1.2, label=f"{name.replace('_', ' ')} (max {mag.max() * 1e6:.3g} uN m)")
-    _shade_eclipses(ax, t, sunlit)
+    shade_eclipses(ax, t, sunlit)
     ax.set_ylabel("|torque| [uN m]")
     ax.set_title(f"{scenario_name}: disturbance torques in the body frame (eclipses shaded)", fontsize=10)
     ax.legend(loc="lower right", fontsize=8, ncol=3)
@@ -222,7 +253,7 @@ def plot_environment(signals: Signals, path: Path, *, scenario_name: str, member
     ax_alt = ax_b.twinx()
     ax_alt.plot(t, signals["altitude"][0] / 1e3, color="0.3", lw=1.0, ls="--", label="altitude")
     ax_alt.set_ylabel("altitude [km]")
-    _shade_eclipses(ax_b, t, sunlit, label=False)
+    shade_eclipses(ax_b, t, sunlit, label=False)
     ax_b.set_xlabel("time [s]")
     ax_b.grid(True, alpha=0.3)
     lines = ax_b.get_legend_handles_labels()[0] + ax_alt.get_legend_handles_labels()[0]
@@ -243,7 +274,7 @@ def plot_environment(signals: Signals, path: Path, *, scenario_name: str, member
         key = f"pointing_error_{name}"
         if key in signals:
             ax_p.semilogy(t, np.maximum(np.rad2deg(signals[key][member]), 1e-6), color=style, lw=1.0, label=key)
-    _shade_eclipses(ax_p, t, sunlit, label=False)
+    shade_eclipses(ax_p, t, sunlit, label=False)
     ax_p.set_xlabel("time [s]")
     ax_p.set_ylabel("pointing error [deg]")
     ax_p.set_title("pointing errors", fontsize=9)
@@ -310,7 +341,7 @@ def plot_sensors(signals: Signals, path: Path, *, scenario_name: str, member: in
             else:
                 ax.plot(t, values, lw=0.8, label=label)
         if "sunlit_fraction" in signals:
-            _shade_eclipses(ax, t, signals["sunlit_fraction"][0], label=False)
+            shade_eclipses(ax, t, signals["sunlit_fraction"][0], label=False)
         ax.set_title(title, fontsize=9)
         ax.set_ylabel(f"[{unit}]")
         ax.grid(True, alpha=0.3)
@@ -364,7 +395,7 @@ def plot_estimation(signals: Signals, path: Path, *, scenario_name: str, member:
     axes[3].set_title("sensors the filter used", fontsize=9)
     for ax in axes:
         if "sunlit_fraction" in signals:
-            _shade_eclipses(ax, t, signals["sunlit_fraction"][0], label=False)
+            shade_eclipses(ax, t, signals["sunlit_fraction"][0], label=False)
         ax.grid(True, alpha=0.3)
         if ax is not axes[3] and ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7, ncol=5, loc="upper right")

@@ -34,12 +34,12 @@ def _finite(x):
     return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
 
 
-def _finite_tree(x):
+def finite_tree(x):
     """``x`` with every non-finite float replaced by None (JSON has no NaN)."""
     if isinstance(x, dict):
-        return {k: _finite_tree(v) for k, v in x.items()}
+        return {k: finite_tree(v) for k, v in x.items()}
     if isinstance(x, list):
-        return [_finite_tree(v) for v in x]
+        return [finite_tree(v) for v in x]
     return _finite(x)
 
 
@@ -53,29 +53,29 @@ def _requirement(result, selected) -> dict:
     return d
 
 
-def results_document(version: str, runs: list[dict]) -> dict:
-    """``runs``: the run dicts of verify.cli.execute."""
-    return _finite_tree({
+def results_document(version: str, runs: list) -> dict:
+    """``runs``: the verify.run_record.RunRecord of each run (verify.execute.execute)."""
+    return finite_tree({
         "tool": {"name": "adcs-verify", "version": version},
         "platform": {"python": platform.python_version(), "system": platform.platform(), "machine": platform.machine()},
         "runs": [
             {
-                "name": r["name"],
-                "scenario": r["scenario"],
-                "scenario_sha256": r["scenario_sha256"],
-                "seed": r["seed"],
-                "spacecraft": r["spacecraft"],
-                "members": r["members"],
-                "description": r.get("description", ""),
-                "requirements": [_requirement(res, sel) for res, sel in zip(r["results"], r["selected"])],
-                "findings": r.get("findings", {}),
-                "controller_design": r.get("controller_design"),
-                "parameters": r.get("parameters", []),
-                "member": r.get("member"),
-                "signals_members": r.get("signals_members", [0]),
-                "member_parameters": r.get("member_parameters", []),
-                "git": r.get("git"),
-                "cache": r.get("cache"),
+                "name": r.name,
+                "scenario": r.scenario,
+                "scenario_sha256": r.scenario_sha256,
+                "seed": r.seed,
+                "spacecraft": r.spacecraft,
+                "members": r.members,
+                "description": r.description,
+                "requirements": [_requirement(res, sel) for res, sel in zip(r.results, r.selected)],
+                "findings": r.findings,
+                "controller_design": r.controller_design,
+                "parameters": r.parameters,
+                "member": r.member,
+                "signals_members": r.signals_members,
+                "member_parameters": r.member_parameters,
+                "git": r.git,
+                "cache": r.cache,
             }
             for r in runs
         ],

@@ -8,9 +8,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from adcs.config.units import RPM, from_si  # noqa: E402
-from adcs.signals import Signals  # noqa: E402
-from verify.report.plots import DISPLAY_UNIT, _shade_eclipses  # noqa: E402
+from adcs.core.signals import Signals  # noqa: E402
+from adcs.core.units import RPM, from_si  # noqa: E402
+from verify.report.plots import DISPLAY_UNIT, shade_eclipses  # noqa: E402
 from verify.windows import intervals  # noqa: E402
 
 #: the sensor-availability channels of the wheels plot and their row labels
@@ -31,7 +31,7 @@ def _mark_events(ax, signals: Signals, member: int, *, label: bool) -> None:
 
 def _shade(ax, signals: Signals, *, label: bool) -> None:
     if "sunlit_fraction" in signals:
-        _shade_eclipses(ax, signals.t_s, signals["sunlit_fraction"][0], label=label)
+        shade_eclipses(ax, signals.t_s, signals["sunlit_fraction"][0], label=label)
 
 
 def plot_attitude(signals: Signals, path, *, scenario_name: str, member: int = 0):

@@ -14,18 +14,18 @@ import math
 from verify.report.matrix import cell
 
 
-def tap_document(runs: list[dict], regressed: dict[tuple[str, str], str]) -> bytes:
+def tap_document(runs: list, regressed: dict[tuple[str, str], str]) -> bytes:
     """``regressed``: {(run name, requirement id): why} (verify.gates)."""
     points = []
     for run in runs:
-        if not run["results"]:
-            points.append((False, f"{run['name']}: selects no requirement", {}))
-        for result in run["results"]:
+        if not run.results:
+            points.append((False, f"{run.name}: selects no requirement", {}))
+        for result in run.results:
             v = result.aggregate()
-            why = regressed.get((run["name"], v.id))
+            why = regressed.get((run.name, v.id))
             details = {"verdict": v.verdict, "value": v.value, "limit": v.limit, "unit": v.unit, "margin": v.margin,
                        "note": v.note} | ({"baseline": why} if why else {})
-            points.append((v.passed and not why, f"{run['name']} {v.id}: {cell(result)}", details))
+            points.append((v.passed and not why, f"{run.name} {v.id}: {cell(result)}", details))
     lines = ["TAP version 13", f"1..{len(points)}"]
     for number, (ok, description, details) in enumerate(points, start=1):
         lines.append(f"{'ok' if ok else 'not ok'} {number} - {_escape(description)}")

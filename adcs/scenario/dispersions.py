@@ -23,7 +23,7 @@ dispersion never changes another parameter's draws.
 
 The member's scenario is the nominal file with the drawn values written in, validated by the
 same schema: a draw the schema refuses is reported at the dispersion's line before anything
-flies. What the flight software is designed on stays nominal (adcs.config.build).
+flies. What the flight software is designed on stays nominal (adcs.fly.build).
 """
 
 from __future__ import annotations
@@ -35,10 +35,10 @@ from typing import Annotated, Any, Literal, Union
 import numpy as np
 from pydantic import Field, model_validator
 
-from adcs.config.loader import ConfigModel as Strict, FieldError
-from adcs.config.units import UNITS
+from adcs.core.loader import ConfigModel as Strict, FieldError
+from adcs.core.units import UNITS
 
-#: key-name suffix -> the unit (adcs.config.units.UNITS) a parameter is written in; longest first
+#: key-name suffix -> the unit (adcs.core.units.UNITS) a parameter is written in; longest first
 KEY_UNITS = (
     ("_mn_m_s", "mN m s"), ("_n_m_s", "N m s"), ("_mn_m", "mN m"), ("_n_m", "N m"), ("_deg_s", "deg/s"),
     ("_rad_s", "rad/s"), ("_rpm", "rpm"), ("_arcsec", "arcsec"), ("_arcmin", "arcmin"), ("_deg", "deg"),

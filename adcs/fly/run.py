@@ -8,23 +8,23 @@ from pathlib import Path
 import numpy as np
 
 import adcs
-from adcs.attitude import error_quaternion, principal_angle, quat_to_matrix, rotation_vector
-from adcs.config.build import BuiltScenario, build
-from adcs.config.loader import load_model
-from adcs.config.scenario_schema import Scenario
+from adcs.core.attitude import error_quaternion, principal_angle, quat_to_matrix, rotation_vector
+from adcs.core.loader import load_model
+from adcs.core.signals import Channel, Event, Signals, pointing_error, target_change_events
+from adcs.fly.build import BuiltScenario, build
+from adcs.fly.simulation import fly
 from adcs.fsw.guidance import LAW_THRUST_MODIFIED, LAW_THRUST_ORIGINAL
 from adcs.fsw.modes import MODE_ACTIVE, MODE_NAMES
 from adcs.fsw.thrust_guidance import thrust_in_force
-from adcs.signals import Channel, Event, Signals, pointing_error, target_change_events
-from adcs.simulation import STAGE_CHANNELS, FlightRecord, allocate_record, fly
-
+from adcs.scenario.schema import Scenario
+from adcs.stages import STAGES, FlightRecord, allocate_record
 
 #: rows of EnvironmentRecord.disturbance_torque_b (adcs.environment.disturbances)
 DISTURBANCE_NAMES = ("gravity_gradient", "aero", "srp", "magnetic")
 
 
 def load_scenario(path: Path) -> Scenario:
-    """Validate a scenario YAML (raises adcs.config.loader.ConfigError naming file:line)."""
+    """Validate a scenario YAML (raises adcs.core.loader.ConfigError naming file:line)."""
     return load_model(path, Scenario)
 
 
@@ -34,17 +34,17 @@ def file_sha256(path: Path) -> str:
 
 def stage_channels(record: FlightRecord) -> dict[str, Channel]:
     """Every active stage's recorded arrays as named channels, with the metadata of their specs
-    (adcs.channels); inactive stages (no orbit, sensors not fitted) recorded no samples. The
+    (adcs.core.channels); inactive stages (no orbit, sensors not fitted) recorded no samples. The
     environment's disturbance rows become one channel per torque."""
     channels = {}
-    for stage, (_, specs) in STAGE_CHANNELS.items():
-        arrays = getattr(record, stage)
+    for name, stage in STAGES.items():
+        arrays = getattr(record, name)
         if arrays[0].shape[1] == 0:
             continue
-        for spec, values in zip(specs, arrays):
+        for spec, values in zip(stage.channels, arrays):
             if spec.name == "disturbance_torque_b":
-                for row, name in enumerate(DISTURBANCE_NAMES):
-                    channels[f"torque_{name}_b"] = Channel(values[:, :, row], spec.unit, spec.frame, f"{name.replace('_', ' ')} torque")
+                for row, torque in enumerate(DISTURBANCE_NAMES):
+                    channels[f"torque_{torque}_b"] = Channel(values[:, :, row], spec.unit, spec.frame, f"{torque.replace('_', ' ')} torque")
             else:
                 channels[spec.name] = Channel(values, spec.unit, spec.frame, spec.description)
     return channels
@@ -64,7 +64,7 @@ def mode_events(t_end: float, modes) -> list[Event]:
 
 def record_channels(built: BuiltScenario, record: FlightRecord, timeline, t_s: np.ndarray) -> dict[str, Channel]:
     """Every channel of a record whose samples are at ``t_s`` (the run's grid, or the rows of
-    one segment of it, adcs.stream): the stages' arrays named, the derived error signals, and
+    one segment of it, adcs.fly.stream): the stages' arrays named, the derived error signals, and
     the environment's channels from ``timeline`` (the same samples; None without an orbit).
     Each sample's values depend on that sample alone, so a segment's channels are the rows of
     the whole run's."""

@@ -1,7 +1,7 @@
 """Scenario file schema (pydantic v2): what a spacecraft scenario YAML may say.
 
 Every model forbids unknown keys. Units are in field names (``_deg``, ``_s``, ``_mn_m``,
-``_rpm``); adcs.config.build converts them to SI through adcs.config.units, nowhere else.
+``_rpm``); adcs.fly.build converts them to SI through adcs.core.units, nowhere else.
 Quaternions are [e1, e2, e3, eta] (scalar last) and represent C_bi (inertial -> body) for
 attitudes, C_ti for targets. Every number must be finite (``.inf`` and ``.nan`` are refused).
 Checks that span several fields raise FieldError naming the field they are about.
@@ -15,20 +15,21 @@ from typing import Annotated, Literal, Union
 import numpy as np
 from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 
-from adcs.attitude import quat_from_axis_angle
-from adcs.config.budget import MAX_SUBSTEPS_PER_FRAME, estimate_run_bytes, human_bytes, memory_budget_bytes
-from adcs.config.dispersions import DispersionSpec, parameters
-from adcs.config.environment_schema import EnvironmentConfig
-from adcs.config.loader import ConfigModel as Strict, FieldError
-from adcs.config.units import DEG
+from adcs.core.attitude import quat_from_axis_angle
+from adcs.core.loader import ConfigModel as Strict, FieldError
+from adcs.core.schedule import strictly_ascending
+from adcs.core.units import DEG
+from adcs.environment.config import EnvironmentConfig
 from adcs.fsw.estimator import EkfConfig
 from adcs.fsw.guidance import TargetLawConfig, target_law_problems
 from adcs.fsw.modes import ModeRow
-from adcs.schedule import strictly_ascending
+from adcs.scenario.budget import MAX_SUBSTEPS_PER_FRAME, estimate_run_bytes, human_bytes, memory_budget_bytes
+from adcs.scenario.dispersions import DispersionSpec, parameters
 from adcs.sensors.gyro import GyroConfig
 from adcs.sensors.magnetometer import MagnetometerConfig
 from adcs.sensors.star_tracker import StarTrackerConfig
 from adcs.sensors.sun_sensors import SunSensorsConfig
+from adcs.stages import configured_stages
 
 Vec3 = tuple[float, float, float]
 
@@ -364,7 +365,7 @@ class ExternalTorqueRow(Strict):
 
 
 class StreamSpec(Strict):
-    """A long run streamed to disk segment by segment (adcs.stream): memory bounded by one
+    """A long run streamed to disk segment by segment (adcs.fly.stream): memory bounded by one
     segment, a checkpoint at each segment's end, requirements evaluated from the files."""
 
     segment_s: float = Field(86400.0, gt=0, description="simulated time per segment (file and checkpoint); "
@@ -409,7 +410,7 @@ class Scenario(Strict):
     simulation: SimulationSpec
     requirements: list[RequirementRef] = Field(default_factory=list)
     dispersions: list[DispersionSpec] = Field(
-        default_factory=list, description="distributions of parameters for Monte Carlo members (adcs.config.dispersions)"
+        default_factory=list, description="distributions of parameters for Monte Carlo members (adcs.scenario.dispersions)"
     )
 
     @field_validator("body_axes")
@@ -437,18 +438,12 @@ class Scenario(Strict):
         return self
 
     def optional_stages(self) -> set[str]:
-        """The optional stages of the frame loop this scenario has (adcs.simulation.OPTIONAL_STAGES)."""
-        sensors = self.spacecraft.sensors
-        present = {name for name in ("gyro", "magnetometer", "star_tracker", "sun_sensors") if getattr(sensors, name) is not None}
-        if self.environment is not None:
-            present.add("environment")
-        if self.spacecraft.magnetorquers is not None:
-            present.add("magnetorquers")
-        return present
+        """The optional stages of the frame loop this scenario has (adcs.stages.OPTIONAL_STAGES)."""
+        return configured_stages(self)
 
     @model_validator(mode="after")
     def _sizes(self):
-        """Substeps per frame and the run's memory (adcs.config.budget), before anything is allocated."""
+        """Substeps per frame and the run's memory (adcs.scenario.budget), before anything is allocated."""
         period, step = self.flight_software.control_period_s, self.simulation.step_s
         n_sub = period / step
         if step > period * (1 + 1e-12) or abs(n_sub - round(n_sub)) > 1e-9 * n_sub:

@@ -14,7 +14,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
-from adcs.config.loader import ConfigModel as _Model  # unknown keys and non-finite numbers refused
+from adcs.core.loader import ConfigModel as _Model  # unknown keys and non-finite numbers refused
 from adcs.environment.disturbances import DisturbanceParams, cube_panels, make_params
 from adcs.environment.orbit import validate_tle
 from adcs.environment.tle_catalog import load_tle

@@ -3,7 +3,7 @@
 Each model turns its own validated section into SI arrays (its ``from_config``): the plant
 (adcs.dynamics), the wheel drive (adcs.actuators.reaction_wheel), the estimator, target
 schedule and controller (adcs.fsw), the external torque and the environment
-(adcs.environment). Here boundary units become SI (through adcs.config.units), the controller
+(adcs.environment). Here boundary units become SI (through adcs.core.units), the controller
 is designed from its specs, input files are read and the environment is precomputed. Nothing
 here integrates the attitude. Every problem found here is an input problem: a FieldError
 naming the scenario key it is about (or a ConfigError at a line of a file the scenario
@@ -19,36 +19,40 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from adcs import derived_cache
 from adcs.actuators.magnetorquer import magnetorquers_from_config
 from adcs.actuators.reaction_wheel import drive_from_config
-from adcs.batching import batched, per_member_leaves, stack_members, take_members
-from adcs.config.environment_schema import EnvironmentConfig, disturbance_params_from_config
-from adcs.config.loader import FieldError
-from adcs.config.scenario_schema import Scenario
-from adcs.config.units import DEG
+from adcs.core import derived_cache
+from adcs.core.batching import batched, per_member_leaves, stack_members, take_members
+from adcs.core.loader import FieldError
+from adcs.core.noise import member_keys
+from adcs.core.units import DEG
 from adcs.dynamics import RigidBodyWheels, plant_from_config
+from adcs.environment.config import EnvironmentConfig, disturbance_params_from_config
 from adcs.environment.disturbances import no_disturbances
 from adcs.environment.magfield import IGRF_VALID_FROM, IGRF_VALID_TO
 from adcs.environment.orbit import satrec_epoch
 from adcs.environment.precompute import (
-    EnvironmentTimeline, check_altitude, precompute_environment, run_start, satrec_from_config,
+    EnvironmentTimeline,
+    check_altitude,
+    precompute_environment,
+    run_start,
+    satrec_from_config,
 )
 from adcs.environment.stage import ExternalTorque, environment_arrays, external_torque_from_config
+from adcs.fly.segments import first_segment_rows
+from adcs.fly.simulation import FlightInputs, Timing
 from adcs.fsw.control import controller_from_config
 from adcs.fsw.design import ControllerDesign
 from adcs.fsw.estimator import estimator_from_config
 from adcs.fsw.guidance import GuidanceBuild, target_law_from_config
-from adcs.fsw.thrust_guidance import add_firings
 from adcs.fsw.modes import modes_from_config
 from adcs.fsw.momentum import momentum_law_from_config
+from adcs.fsw.thrust_guidance import add_firings
+from adcs.scenario.schema import Scenario
 from adcs.sensors.gyro import gyro_from_config
 from adcs.sensors.magnetometer import magnetometer_from_config
 from adcs.sensors.star_tracker import star_tracker_from_config
 from adcs.sensors.sun_sensors import albedo_from_config, sun_sensors_from_config
-from adcs.noise import member_keys
-from adcs.segments import first_segment_rows
-from adcs.simulation import FlightInputs, Timing
 
 
 @dataclass(frozen=True)
@@ -60,7 +64,7 @@ class BuiltScenario:
     body_axes_b: dict[str, np.ndarray]
     wheel_bias_momentum_b: np.ndarray
     environment: EnvironmentTimeline | None
-    seed: int  # the run seed the members' noise keys derive from (adcs.noise)
+    seed: int  # the run seed the members' noise keys derive from (adcs.core.noise)
     guidance: GuidanceBuild  # the target law's parameters, the generator's schedule and firings
     observations: tuple[tuple[float, float], ...] = ()  # scheduled (start_s, duration_s)
 
@@ -76,7 +80,7 @@ class BuiltScenario:
 
 def _environment(config: EnvironmentConfig, t_s: np.ndarray, rows: int) -> EnvironmentTimeline:
     """The precomputed environment of the first ``rows`` samples of the run's grid t_s (all of
-    them unless streamed, adcs.segments), with every problem of the orbit over the whole run
+    them unless streamed, adcs.fly.segments), with every problem of the orbit over the whole run
     reported at its key: the element set's validity window (max_days_from_epoch), IGRF-14's
     years, sgp4's errors and the lowest altitude the models hold at (adcs.environment.precompute)."""
     orbit_cfg = config.orbit
@@ -140,7 +144,7 @@ class _Shared:
 
     timing: Timing
     t_s: np.ndarray
-    rows: int  # environment rows precomputed (a streamed run: its first segment's; adcs.segments)
+    rows: int  # environment rows precomputed (a streamed run: its first segment's; adcs.fly.segments)
     one: RigidBodyWheels  # the nominal plant, for the designs
     bias_momentum_b: np.ndarray
     timeline: EnvironmentTimeline | None
@@ -223,13 +227,13 @@ def build(
     ``first_member``, each with its own noise key derived from the run seed (``seed``, else the
     scenario's) and its member number, so member m draws the same noise in any batch.
 
-    ``members``: each member's own (dispersed, adcs.config.dispersions) scenario. ``scenario``
+    ``members``: each member's own (dispersed, adcs.scenario.dispersions) scenario. ``scenario``
     is then the nominal one: the batch shares its time grid, environment and mode schedule,
     and the flight software is designed on its spacecraft (a controller is designed once, on
     the nominal inertia, and flies every member's); every member's own parameters take its
     rows. Member m's rows equal its build alone (``members=[its scenario]``, batch of one).
     A streamed scenario (``simulation.stream``) gets the environment and albedo of its first
-    segment only; adcs.segments precomputes each segment's own.
+    segment only; adcs.fly.segments precomputes each segment's own.
     ``member_ids``: the members' numbers, for their noise keys, when not first_member, first_member + 1, ...
     (falsification flies every candidate with one member's noise).
     """
@@ -264,7 +268,7 @@ def _build(scenario, scenario_dir, n, seed, ids, members) -> BuiltScenario:
 
 def _with_member_rows(nominal, members, ctx, scenario_dir, keys, inputs, guidance):
     """The nominal batch's inputs with every member's rows from its own scenario
-    (adcs.batching.stack_members); the target law is rebuilt only for members whose target
+    (adcs.core.batching.stack_members); the target law is rebuilt only for members whose target
     law, targets or initial attitude differ from the nominal."""
     one_inputs, one_guidance, _ = _member_inputs(nominal, ctx, scenario_dir, keys[:1])
     mask = per_member_leaves(inputs, one_inputs, keys.size)

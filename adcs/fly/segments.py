@@ -1,11 +1,11 @@
 """Segments of a long run: which frames each covers and the environment each one reads.
 
 A run of n_frames control frames records T = n_frames + 1 samples (the last closes the run and
-integrates nothing, adcs.simulation). Flown in segments of F frames (``simulation.stream.
+integrates nothing, adcs.fly.simulation). Flown in segments of F frames (``simulation.stream.
 segment_s`` / control period), segment i records frames [i F, min((i + 1) F, T)); frame k
 interpolates the environment between samples k and k + 1, so segment [k0, k1) reads the
 environment's rows k0 .. min(k1, n_frames): one row more than it records, the next segment's
-first (adcs.simulation.fly_segment). Memory is that of one segment: its record, its
+first (adcs.fly.simulation.fly_segment). Memory is that of one segment: its record, its
 environment timeline and its albedo cells.
 
 Each segment's environment is precomputed on its own rows of the frame grid, t_k = k T_c,
@@ -34,7 +34,7 @@ def frames_per_segment(timing, stream) -> int:
 
 
 def first_segment_rows(timing, stream) -> int:
-    """Environment rows the first segment reads (adcs.config.build precomputes only these)."""
+    """Environment rows the first segment reads (adcs.fly.build precomputes only these)."""
     return min(frames_per_segment(timing, stream), timing.n_frames) + 1
 
 

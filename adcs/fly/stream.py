@@ -1,7 +1,7 @@
-"""Streamed runs: a long run flown segment by segment (adcs.segments), each segment's signals
+"""Streamed runs: a long run flown segment by segment (adcs.fly.segments), each segment's signals
 written to disk as it finishes with the state at its end (the checkpoint), and read back in
 pieces; a killed run resumed from its last complete segment equals the uninterrupted run bit
-for bit (nothing but adcs.simulation.FlightState crosses a segment boundary).
+for bit (nothing but adcs.fly.simulation.FlightState crosses a segment boundary).
 
 Storage: Apache Parquet through pyarrow, one file per segment. Why Parquet rather than zarr:
 
@@ -23,16 +23,16 @@ Layout of the stream directory::
     segment-000000.parquet, ...   one per segment, rows = its samples
     run.json                      after the last segment: events, provenance (the run is complete)
 
-A segment file has a column ``t_s`` and one column per channel (adcs.run.record_channels), a
+A segment file has a column ``t_s`` and one column per channel (adcs.fly.run.record_channels), a
 fixed-size list of N x prod(shape) float64 per sample (members, then the channel's own axes);
-its schema metadata holds ``adcs.channels`` (JSON: unit, frame, description, shape (N, ...)
+its schema metadata holds ``adcs.core.channels`` (JSON: unit, frame, description, shape (N, ...)
 per channel), ``adcs.segment`` (JSON: index, k0, k1, the eclipse windows it saw) and
 ``adcs.state`` (the FlightState at frame k1, an .npz).
 
 Resume protocol: the manifest must match the run about to fly (else :class:`StreamError`: the
 directory holds another run); temporary files of a killed writer are removed; the complete
 segments are those present from 0 on without a gap; flying continues from the state in the last
-of them. Memory: one segment's record, channels and environment (adcs.config.budget sizes it).
+of them. Memory: one segment's record, channels and environment (adcs.scenario.budget sizes it).
 """
 
 from __future__ import annotations
@@ -47,11 +47,11 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from adcs._jit_cache import source_fingerprint
-from adcs.run import record_channels, run_events
-from adcs.segments import frames_per_segment, segment_bounds, segment_inputs, timeline_rows
-from adcs.signals import Channel, Event, Signals
-from adcs.simulation import FlightState, fly_segment, initial_state
+from adcs.core.jit_cache import source_fingerprint
+from adcs.core.signals import Channel, Event, Signals
+from adcs.fly.run import record_channels, run_events
+from adcs.fly.segments import frames_per_segment, segment_bounds, segment_inputs, timeline_rows
+from adcs.fly.simulation import FlightState, fly_segment, initial_state
 
 __all__ = ["StreamError", "StreamedSignals", "fly_streamed", "check_stream_dir", "manifest_for", "merge_windows"]
 
@@ -88,7 +88,7 @@ def check_stream_dir(directory: Path, manifest: dict) -> None:
 def merge_windows(windows: list[tuple[float, float]]) -> list[tuple[float, float]]:
     """Eclipse windows of consecutive segments as the whole run's: a window still open at a
     segment's last row ends there, where the next segment's starts (segments share that row,
-    adcs.segments), and the two are one. Windows of one run never touch otherwise: a window
+    adcs.fly.segments), and the two are one. Windows of one run never touch otherwise: a window
     ends at its first sunlit sample, the next starts at a later shadowed one."""
     out: list[tuple[float, float]] = []
     for start, end in windows:

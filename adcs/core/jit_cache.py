@@ -1,7 +1,7 @@
 """Where numba keeps compiled kernels, keyed by the package's own source.
 
 numba's on-disk cache is invalidated only when the file of the cached function itself
-changes; a kernel in adcs/simulation.py that inlines a model from adcs/dynamics.py would be
+changes; a kernel in adcs/fly/simulation.py that inlines a model from adcs/dynamics.py would be
 loaded stale after an edit (or an upgrade) that touched only adcs/dynamics.py (seen: an edit
 to the RK4 step was silently ignored). Keying the cache directory by a hash of every module
 of the package makes any source change start from a clean cache. Must run before any
@@ -25,6 +25,7 @@ import shutil
 import time
 from pathlib import Path
 
+PACKAGE_ROOT = Path(__file__).resolve().parents[1]  # adcs/
 KEEP_OTHER = 2  # fingerprint directories of other sources kept besides the current one
 IN_USE_S = 3600.0  # a directory used this recently is never removed
 
@@ -32,7 +33,7 @@ IN_USE_S = 3600.0  # a directory used this recently is never removed
 def source_fingerprint() -> str:
     """SHA-256 (first 16 hex digits) over the paths and bytes of the package's .py files (read
     once per process)."""
-    return tree_fingerprint(Path(__file__).resolve().parent)
+    return tree_fingerprint(PACKAGE_ROOT)
 
 
 @functools.lru_cache(maxsize=None)
@@ -90,13 +91,14 @@ def prune_fingerprints(base: Path, keep: Path, *, now: float | None = None) -> l
     return removed
 
 
-def kernel_is_cached(qualified_name: str) -> bool:
-    """Whether numba has an on-disk index for ``module.function`` of this package (e.g.
-    'simulation._fly_members'), in the subdirectory numba files this checkout's sources under."""
+def kernel_is_cached(module: str, function: str) -> bool:
+    """Whether numba has an on-disk index for ``function`` of the package's module ``module``
+    (e.g. 'fly.simulation', 'fly_members'), in the subdirectory numba files this checkout's
+    sources under."""
     import numba.core.config as numba_config
     from numba.core.caching import _CacheLocator
 
-    module = qualified_name.split(".")[0]
-    source = Path(__file__).resolve().parent / f"{module}.py"
+    source = PACKAGE_ROOT.joinpath(*module.split(".")).with_suffix(".py")
     root = Path(numba_config.CACHE_DIR) / _CacheLocator.get_suitable_cache_subpath(str(source))
-    return root.is_dir() and any(root.glob(f"{qualified_name}-*.nbi"))
+    stem = source.stem
+    return root.is_dir() and any(root.glob(f"{stem}.{function}-*.nbi"))

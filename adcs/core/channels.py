@@ -1,9 +1,9 @@
 """What a model records: channel specifications, and the record arrays allocated from them.
 
-Every stage of the frame loop (adcs.simulation) owns a NamedTuple of record arrays and a
+Every stage of the frame loop (adcs.fly.simulation) owns a NamedTuple of record arrays and a
 tuple of :class:`ChannelSpec` in the same order, one per field: name, per-sample shape, unit,
-frame and meaning. The kernel fills the arrays, (N, T) + shape each; adcs.run turns them into
-named signals (adcs.signals) with the metadata of their spec, and docs/signals.md lists them.
+frame and meaning. The kernel fills the arrays, (N, T) + shape each; adcs.fly.run turns them into
+named signals (adcs.core.signals) with the metadata of their spec, and docs/signals.md lists them.
 A shape entry ``"W"`` stands for the number of wheels.
 """
 

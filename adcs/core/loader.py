@@ -218,7 +218,7 @@ class _MarkingLoader(yaml.SafeLoader):
 
     def _error(self, node: yaml.Node, path: tuple, message: str) -> ConfigError:
         line, column = _pos(node.start_mark)
-        return ConfigError(self.path, message, line=line, column=column, field=_dotted(path))
+        return ConfigError(self.path, message, line=line, column=column, field=dotted_path(path))
 
 
 def load_yaml(path: str | Path) -> tuple[Any, Marks]:
@@ -271,7 +271,7 @@ def validate(model_cls: type[M], data: Any, marks: Marks, path: str | Path, *, c
     merged: dict[tuple, list[str]] = {}  # (line, column, field) -> messages; several for union members
     for error in errors:
         where, pos, message = _problem(model_cls, data, marks, error)
-        messages = merged.setdefault((*(pos or (1, 1)), _dotted(where)), [])
+        messages = merged.setdefault((*(pos or (1, 1)), dotted_path(where)), [])
         if message not in messages:
             messages.append(message)
     problems = [
@@ -293,7 +293,7 @@ def locate(path: str | Path, marks: Marks, *errors: FieldError) -> ConfigError:
     problems = []
     for error in errors:
         line, column = marks.of_field(error.loc) or (1, 1)
-        problems.append(ConfigError(path, error.message, line=line, column=column, field=_dotted(error.loc) or DOCUMENT))
+        problems.append(ConfigError(path, error.message, line=line, column=column, field=dotted_path(error.loc) or DOCUMENT))
     return _combined(path, problems)
 
 
@@ -307,7 +307,7 @@ def _pos(mark: yaml.Mark) -> Pos:
     return mark.line + 1, mark.column + 1
 
 
-def _dotted(path: tuple) -> str | None:
+def dotted_path(path: tuple) -> str | None:
     """``("wheels", 1, "axis")`` -> ``"wheels[1].axis"``; None for the document itself."""
     text = ""
     for part in path:

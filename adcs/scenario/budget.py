@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import os
 
-from adcs.simulation import record_floats_per_sample, recorded_stages
+from adcs.stages import record_floats_per_sample, recorded_stages
 
 BASE_BYTES = 320e6
 BYTES_PER_RECORDED_FLOAT = 12.0
@@ -44,7 +44,7 @@ def estimate_run_bytes(
     n_members: int, n_samples: float, n_wheels: int, optional_stages: set[str], shared_bytes_per_sample: float = 0.0
 ) -> float:
     """Estimated peak memory of a run (module docstring); ``n_samples`` may be astronomically
-    large. ``optional_stages``: the optional stages present (adcs.simulation.OPTIONAL_STAGES,
+    large. ``optional_stages``: the optional stages present (adcs.stages.OPTIONAL_STAGES,
     "environment" among them). ``shared_bytes_per_sample``: other precomputed arrays shared by
     the batch (e.g. the albedo cells the sun sensors see, adcs.environment.albedo: 32 B per kept cell)."""
     environment = "environment" in optional_stages

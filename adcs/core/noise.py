@@ -60,10 +60,3 @@ def normal(key, stream, counter):
     u1 = uniform(key, stream, uint64(2) * uint64(counter))
     u2 = uniform(key, stream, uint64(2) * uint64(counter) + uint64(1))
     return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
-
-
-@njit(cache=True)
-def normals_into(key, stream, first_counter, out):
-    """Fill ``out`` (1-D) with standard normal draws numbered first_counter, first_counter + 1, ..."""
-    for i in range(out.shape[0]):
-        out[i] = normal(key, stream, first_counter + i)

@@ -6,13 +6,13 @@ scipy.stats, interpolate, optimize, ...), the wheels' torque-loop discretisation
 step response (0.04 s). Each result is a pure function of a few numbers, so
 ``cached(kind, inputs, compute)`` stores it on first use and later runs load it (well under a
 millisecond) without importing or computing what made it. The store is the kernel cache's directory
-(adcs._jit_cache.derived_cache_dir), keyed by the package's sources and pruned with it; the key
+(adcs.core.jit_cache.derived_cache_dir), keyed by the package's sources and pruned with it; the key
 of an entry is a hash of ``kind``, the inputs written out exactly (floats by every bit) and the
 numpy, scipy and adcs source versions, and the entry repeats that text, so a loaded value is
 the one ``compute`` returned for exactly these inputs, bit for bit. A missing, truncated or
 unreadable entry, or an unwritable cache, only costs the computation.
 
-Bounded: within :func:`lookup_only` (a Monte Carlo member's own set-up, adcs.config.build)
+Bounded: within :func:`lookup_only` (a Monte Carlo member's own set-up, adcs.fly.build)
 entries are read but never written, so a campaign of dispersed members adds nothing to the
 store; only nominal set-ups, a handful per scenario, are kept.
 """
@@ -65,14 +65,14 @@ def key_text(value) -> str:
 def _versions() -> str:
     import scipy  # its top level only (about 1 ms): the version of what computed the results
 
-    from adcs._jit_cache import source_fingerprint
+    from adcs.core.jit_cache import source_fingerprint
 
     return f"numpy {np.__version__}, scipy {scipy.__version__}, adcs {source_fingerprint()}"
 
 
 def cache_dir() -> Path | None:
     """Where the entries live (None: no cache directory configured)."""
-    from adcs._jit_cache import derived_cache_dir
+    from adcs.core.jit_cache import derived_cache_dir
 
     return derived_cache_dir("derived")
 

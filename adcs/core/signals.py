@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from adcs.attitude import attitude_angle_between, axis_angle_between, quat_to_matrix, rotate
+from adcs.core.attitude import attitude_angle_between, axis_angle_between, quat_to_matrix, rotate
 
 
 @dataclass(frozen=True)
