@@ -350,7 +350,6 @@ def estimate_into(params, b, k, row, period_s, x_truth, beta_true, z, ref_i, val
     u_steps (n_steps, 3) scratch for the modelled body torque per step (:func:`wheel_torques_into`);
     at k = 0 the filter is initialised from params.
     """
-    x, P = work[0], work[1]
     if params.kind == 0:  # ESTIMATOR_TRUTH
         for i in range(3):
             omega_b_est[i] = x_truth[i]
@@ -359,13 +358,17 @@ def estimate_into(params, b, k, row, period_s, x_truth, beta_true, z, ref_i, val
         record.q_bi_est[b, row] = q_bi_est
         record.omega_b_est[b, row] = omega_b_est
         return
+    x, P, F, Phi, tmp, r, H, R_diag, S, PHt, K, IKH, rk4, q_tmp, C = work
     pattern = _pattern(params, valid)
     if k == 0:
         x[:] = params.x0[b]
         P[:, :] = params.p0[b]
     else:
-        _propagate_frame(params, b, k, period_s, pattern, tau_cmd_prev, wheel_speed_prev, work, lag_belief, u_steps)
-    _update_frame(params, b, row, pattern, z, ref_i, valid, work, record)
+        _propagate_frame(params, b, k, period_s, pattern, tau_cmd_prev, wheel_speed_prev, x, P, F, Phi, IKH, tmp, rk4,
+                         q_tmp, lag_belief, u_steps)
+    sm = params.sigma_meas[b, params.condition_of_pattern[pattern]]
+    _update_frame(params.update, params.order, sm, z, ref_i, valid, x, P, tmp, r, H, R_diag, S, PHt, K, IKH, q_tmp, C,
+                  record.innovation[b, row])
     for i in range(3):
         omega_b_est[i] = x[i]
         record.gyro_bias_est[b, row, i] = x[7 + i]
@@ -376,14 +379,15 @@ def estimate_into(params, b, k, row, period_s, x_truth, beta_true, z, ref_i, val
     record.q_bi_est[b, row] = q_bi_est
     record.omega_b_est[b, row] = omega_b_est
     record.sensors_used[b, row] = pattern
-    _record_true_error(params, b, row, x_truth, beta_true, work, record)
+    _record_true_error(params.bias_on, b, row, x_truth, beta_true, x, P, r, S, PHt, q_tmp, record.determination_error,
+                       record.determination_error_b, record.nees)
 
 
 @njit(cache=True, inline="always")
-def _propagate_frame(params, b, k, period_s, pattern, tau_cmd_prev, wheel_speed_prev, work, lag_belief, u_steps):
+def _propagate_frame(params, b, k, period_s, pattern, tau_cmd_prev, wheel_speed_prev, x, P, F, Phi, IKH, tmp, rk4, q_tmp,
+                     lag_belief, u_steps):
     """Step 1 (and 4): propagate from t_{k-1} with the tachometer momentum and the modelled
     delivered torque of frame k - 1; reset the bias covariance at a gyro power cycle."""
-    x, P, F, Phi, tmp, r, H, R_diag, S, PHt, K, IKH, rk4, q_tmp, C = work
     h_w = q_tmp[0, 0:3]
     h_w[:] = 0.0
     for i in range(params.rotor_inertia.shape[1]):
@@ -404,18 +408,16 @@ def _propagate_frame(params, b, k, period_s, pattern, tau_cmd_prev, wheel_speed_
 
 
 @njit(cache=True, inline="always")
-def _update_frame(params, b, row, pattern, z, ref_i, valid, work, record):
+def _update_frame(update, order, sm, z, ref_i, valid, x, P, tmp, r, H, R_diag, S, PHt, K, IKH, q_tmp, C, innovation):
     """Step 2: update with every valid sensor, monolithic (all blocks stacked at the prior) or
     cascaded (one update per sensor in cascade order, each at the estimate the previous left);
-    records each block's innovation."""
-    x, P, F, Phi, tmp, r, H, R_diag, S, PHt, K, IKH, rk4, q_tmp, C = work
-    sm = params.sigma_meas[b, params.condition_of_pattern[pattern]]
-    innovation = record.innovation[b, row]
-    if params.update == 0:  # UPDATE_MONOLITHIC
+    records each block's innovation. Takes the arrays it reads one by one: numba
+    reference-counts every array an inlined helper binds (whole tuples cost the flight 4 %)."""
+    if update == 0:  # UPDATE_MONOLITHIC
         quat_to_matrix_into(x[3:7], C)
         m = 0
         for j in range(4):
-            s = params.order[j]
+            s = order[j]
             if s >= 0 and valid[s]:
                 measurement_rows_into(s, x, C, z[s], ref_i[s], q_tmp, r, H, m)
                 for i in range(3):
@@ -426,7 +428,7 @@ def _update_frame(params, b, row, pattern, z, ref_i, valid, work, record):
             kalman_update_into(x, P, r, H, R_diag, m, S, PHt, K, IKH, tmp, q_tmp)
     else:  # UPDATE_CASCADED
         for j in range(4):
-            s = params.order[j]
+            s = order[j]
             if s >= 0 and valid[s]:
                 quat_to_matrix_into(x[3:7], C)
                 measurement_rows_into(s, x, C, z[s], ref_i[s], q_tmp, r, H, 0)
@@ -437,16 +439,16 @@ def _update_frame(params, b, row, pattern, z, ref_i, valid, work, record):
 
 
 @njit(cache=True, inline="always")
-def _record_true_error(params, b, row, x_truth, beta_true, work, record):
+def _record_true_error(bias_on, b, row, x_truth, beta_true, x, P, r, S, PHt, q_tmp, determination_error,
+                       determination_error_b, nees):
     """The truth comparison, recorded only (the filter never reads it): the determination error
     and its body components, and the NEES dx' P^-1 dx of the true error (6 or 9 states)."""
-    x, P, F, Phi, tmp, r, H, R_diag, S, PHt, K, IKH, rk4, q_tmp, C = work
     e = r[0:N_ERROR]
     angle = true_error_into(x, x_truth[0:3], x_truth[3:7], beta_true, q_tmp, e)
-    record.determination_error[b, row] = angle
+    determination_error[b, row] = angle
     for i in range(3):
-        record.determination_error_b[b, row, i] = e[3 + i]
-    n_states = N_ERROR if params.bias_on else 6
+        determination_error_b[b, row, i] = e[3 + i]
+    n_states = N_ERROR if bias_on else 6
     for i in range(n_states):
         PHt[i, 0] = e[i]
         for j in range(n_states):
@@ -455,9 +457,9 @@ def _record_true_error(params, b, row, x_truth, beta_true, work, record):
         acc = 0.0
         for i in range(n_states):
             acc += e[i] * PHt[i, 0]
-        record.nees[b, row] = acc
+        nees[b, row] = acc
     else:
-        record.nees[b, row] = np.nan
+        nees[b, row] = np.nan
 
 
 @njit(cache=True)
