@@ -20,8 +20,9 @@ Each model contributes a parameter tuple (SI arrays with a leading batch axis N,
 ``from_config``), and each stage a record tuple with its channel specifications
 (adcs.core.channels): :class:`FlightInputs` and adcs.stages.FlightRecord (derived from the stage
 table) gather them. The kernel takes each tuple as its own argument, bound by name
-(:func:`kernel_arguments`): passed whole, the nested tuples cost a third more compilation and,
-unpacked in helper functions, reference counts that halved the loop's speed (measured).
+(:func:`kernel_arguments`), and calls the model kernels from the frame loop itself: numba
+reference-counts every array a helper's arguments bind, and a helper per stage ran the loop at
+0.6x its speed (measured), so helpers hold only glue that binds few arrays.
 
 Why numba: Python's per-call overhead (about 1 us per numpy call, tens per RK4 substep) caps a
 per-step loop of small numpy calls at a few hundred simulated seconds per wall-second. The loop
