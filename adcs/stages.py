@@ -77,7 +77,6 @@ OPTIONAL_STAGES = tuple(name for name, stage in STAGES.items() if stage.optional
 
 #: the stages' records, (N, T, ...) arrays each, a field per row of :data:`STAGES` in its order
 FlightRecord = NamedTuple("FlightRecord", [(name, stage.record) for name, stage in STAGES.items()])
-FlightRecord.__module__ = __name__  # numba's cache pickles the type by its module and name
 
 
 def configured_stages(scenario) -> set[str]:
