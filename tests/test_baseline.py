@@ -49,14 +49,16 @@ def test_missing_baseline_is_bad_input_before_anything_flies(root, tmp_path, cap
     assert main([str(root / "scenarios" / SLEW), "--baseline", str(tmp_path / "none.json"), "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert f"{tmp_path / 'none.json'}: no such baseline; fly with --update-baseline" in err and "Traceback" not in err
-    assert list(out.iterdir()) == []
+    assert not out.exists()  # exit 2 writes nothing, not even the --out directory
 
 
 @pytest.mark.parametrize("text, message", [
     ('{"runs": [\n  {"name": "canx45_slew90",}]}', ":2:28: <syntax>: Expecting property name"),
-    ('{"runs": [{"name": "canx45_slew90", "spacecraft": "CanX-4&5"}]}', ": runs[0].requirements: Field required"),
-    ('{"format": "something else", "runs": []}', ": format: 'something else' is not 'adcs-verify baseline 1'"),
-    ('[]', ": <document>: Input should be a valid dictionary"),
+    ('{"runs": [{"name": "canx45_slew90", "spacecraft": "CanX-4&5"}]}', ":1:11: runs[0].requirements: missing required field"),
+    ('{"runs": [\n  {"name": "canx45_slew90", "spacecraft": "CanX-4&5",\n   "requirements": [{"id": 7, "verdict": "pass", "value": 1, "margin": 1}]}]}',
+     ":3:28: runs[0].requirements[0].id: expected a string"),
+    ('{"format": "something else", "runs": []}', ":1:12: format: 'something else' is not 'adcs-verify baseline 1'"),
+    ('[]', ":1:1: <document>: expected a mapping"),
 ])
 def test_malformed_baseline_is_bad_input(root, tmp_path, capsys, no_flight, text, message):
     bad = tmp_path / "baseline.json"

@@ -182,6 +182,12 @@ def test_an_interrupted_campaign_resumes_from_its_saved_chunks(root, tmp_path, m
     ({"parameter": "spacecraft.mass_kg", "distribution": "normal", "sigma": 0.1}, "changes nothing the simulator flies"),
     ({"parameter": "initial.rate_deg_s", "distribution": "normal", "sigma": 1, "unit": "s"}, "does not measure"),
     ({"parameter": "spacecraft.inertia_kg_m2[0][0]", "distribution": "uniform", "low": 1, "high": 0}, "is below low"),
+    ({"parameter": "spacecraft.inertia_kg_m2[0][0]", "distribution": "uniform", "low": -150, "high": -120, "unit": "%"},
+     "member 0's draws (seed 1) give an invalid scenario at spacecraft.inertia_kg_m2[0][0] = -0."),
+    ({"parameter": ["spacecraft.wheels[0].viscous_damping_n_m_s", "initial.rate_deg_s[0]"], "distribution": "normal", "sigma": 1},
+     "written in different units"),
+    ({"parameter": ["spacecraft.inertia_kg_m2", "spacecraft.inertia_kg_m2[1]"], "distribution": "normal", "sigma": 1, "unit": "%"},
+     "overlaps"),
 ])
 def test_bad_dispersions_are_exit_2_at_their_line_before_anything_flies(root, tmp_path, capsys, dispersion, message):
     path = _mc(root, tmp_path, 60.0, [dispersion], name="canx45_slew90.yaml", ids=("AC.16",))

@@ -67,15 +67,32 @@ class Draws:
 
     def with_values(self, values: dict, what: str = "the values") -> Scenario:
         """The scenario file with ``values`` ({parameter path: value}) written in, without its
-        dispersions (ConfigError at the field's line for a value the schema refuses)."""
+        dispersions. A value the schema refuses is a ConfigError at the line of the dispersion
+        that drew it, naming the parameter and its value."""
         data = with_values(self.raw, values)
         data.pop("dispersions", None)
         try:
             return validate(Scenario, data, self.marks, self.path)
         except ConfigError as err:
             first = err.problems[0]
-            raise ConfigError(self.path, f"{what} give an invalid scenario: {first.message}",
-                              line=first.line, column=first.column, field=first.field) from None
+            culprit = next((p for p in self.params if any(_overlaps(text, first.field or "") for text in map(path_text, p.paths))), None)
+            where = ("dispersions",) if culprit is None else ("dispersions", culprit.index, "parameter")
+            drawn = "" if culprit is None else f" at {culprit.name} = {_short(values.get(culprit.name))}"
+            raise locate(self.path, self.marks, FieldError(
+                where, f"{what} give an invalid scenario{drawn}: {first.field}: {first.message}")) from None
+
+
+def _overlaps(a: str, b: str) -> bool:
+    """Whether dotted paths ``a`` and ``b`` name the same value or one holds the other."""
+    short, long = sorted((a, b), key=len)
+    return bool(short) and long.startswith(short) and long[len(short):len(short) + 1] in ("", ".", "[")
+
+
+def _short(value) -> str:
+    """A drawn value as the message shows it (numbers to 6 digits)."""
+    if isinstance(value, list):
+        return "[" + ", ".join(map(_short, value)) + "]"
+    return f"{value:.6g}" if isinstance(value, float) else repr(value)
 
 
 def draws_of(path: Path, raw: dict, marks: Marks, scenario: Scenario, seed: int) -> Draws | None:
@@ -90,7 +107,7 @@ def draws_of(path: Path, raw: dict, marks: Marks, scenario: Scenario, seed: int)
         if p.spec.scale() == 0.0:
             continue  # a zero-width dispersion moves nothing by design
         where = ("dispersions", p.index, "parameter")
-        data = with_values(raw, {text: p.probe() for text in map(path_text, p.paths)})
+        data = with_values(raw, p.probe())
         data.pop("dispersions", None)
         try:
             probe = validate(Scenario, data, marks, path)

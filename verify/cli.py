@@ -95,6 +95,8 @@ def run_main(argv: list[str]) -> int:
         parser.error("--member K flies one member alone: it does not combine with --monte-carlo")
     if args.workers is not None and not 1 <= args.workers <= 512:
         parser.error(f"--workers={args.workers}: expected a whole number from 1 to 512")
+    if args.scheduler is not None and not args.scheduler.strip():
+        parser.error("--scheduler: expected the address of a running Dask scheduler (tcp://host:port)")
     if args.workers is not None and args.scheduler is not None:
         parser.error("give --workers (a local cluster) or --scheduler (an existing one), not both")
     return guarded(lambda: _verify(args, log), args.out)
@@ -120,6 +122,8 @@ def _verify(args, log) -> int:
     if not problems:
         planned = [(name, p.scenario.spacecraft.name, p.members) for name, p in zip(run_dir_names(plans), plans)]
         gate, problems = Gate.prepare(args, planned, log)
+    if not problems:
+        engine, problems = _engine(args, plans, log)
     if problems:
         return bad_input(problems)
     for plan in plans:
@@ -129,11 +133,6 @@ def _verify(args, log) -> int:
                 f"applies to spacecraft {plan.scenario.spacecraft.name!r}): nothing to verify"
             )
 
-    engine = None
-    if (args.workers is not None or args.scheduler is not None) and any(plan.members > 1 for plan in plans):
-        from verify.distributed import DaskEngine
-
-        engine = DaskEngine(scheduler=args.scheduler, workers=args.workers, log=log)
     try:
         runs = execute(plans, args.out, args.report, log, engine, use_cache=not args.no_cache)
     finally:
@@ -158,6 +157,19 @@ def _verify(args, log) -> int:
     gate.finish(runs, document, adcs.__version__, log)
     all_pass = all(run.all_pass for run in runs)
     return EXIT_PASS if all_pass and not gate.regressed() else EXIT_NOT_ALL_PASS
+
+
+def _engine(args, plans, log):
+    """(the Dask engine a campaign's chunks fly on, or None; problems): connected before anything
+    flies, so an unreachable scheduler is bad input within a stated timeout."""
+    if (args.workers is None and args.scheduler is None) or not any(plan.members > 1 for plan in plans):
+        return None, []
+    from verify.distributed import DaskEngine, SchedulerUnreachable
+
+    try:
+        return DaskEngine(scheduler=args.scheduler, workers=args.workers, log=log), []
+    except SchedulerUnreachable as err:
+        return None, [str(err)]
 
 
 def _colour(stream) -> bool:

@@ -19,6 +19,12 @@ from dataclasses import replace
 
 from verify.campaign import crashed, fly_members, merge
 
+CONNECT_TIMEOUT_S = 10.0  # how long an existing scheduler (--scheduler) has to answer
+
+
+class SchedulerUnreachable(Exception):
+    """No Dask scheduler answered at the address given (bad input: exit 2)."""
+
 
 def _fly_chunk(plan, lo: int, hi: int):
     return fly_members(plan, plan.draws, lo, hi, plan.seed)
@@ -33,7 +39,13 @@ class DaskEngine:
             # one thread per worker process: the flight's numba threads do the work inside it
             self.cluster = LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True,
                                         dashboard_address=None, silence_logs=40)
-        self.client = Client(scheduler or self.cluster)
+        try:
+            self.client = Client(scheduler or self.cluster, timeout=CONNECT_TIMEOUT_S)
+        except OSError as exc:  # refused or timed out
+            raise SchedulerUnreachable(f"--scheduler {scheduler}: no Dask scheduler answered within {CONNECT_TIMEOUT_S:g} s "
+                                       f"({exc}); expected the address of a running scheduler, tcp://host:port") from None
+        except (ValueError, TypeError) as exc:  # distributed could not read the address
+            raise SchedulerUnreachable(f"--scheduler {scheduler}: not a scheduler address ({exc}); expected tcp://host:port") from None
         n = len(self.client.scheduler_info()["workers"])
         log(f"  Dask: {n} worker(s) at {self.client.scheduler.address}" + ("" if scheduler else " (local cluster)"))
 

@@ -25,14 +25,13 @@ class OutputDirError(Exception):
 
 
 def check_output_dir(out: Path) -> None:
-    """Create ``out`` if needed and prove a file can be written there, before anything flies."""
+    """Prove a file can be written in ``out`` (creatable if absent), before anything flies;
+    the directories it had to create for the proof are removed again (a run refused later
+    leaves nothing behind; the writers create them when they write)."""
     if out.exists() and not out.is_dir():
         raise OutputDirError(f"--out {out}: exists and is not a directory; expected a directory to write results into")
     try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = _temp_name(out / "probe")
-        _create(probe)
-        probe.unlink()
+        _probe_writable(out)
     except OSError as exc:
         raise OutputDirError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
 
@@ -43,16 +42,31 @@ def safe_name(name: str) -> str:
 
 
 def check_output_file(path: Path, option: str) -> None:
-    """Prove ``path`` can be written (its directory created if needed), before anything flies."""
+    """Prove ``path`` can be written (its directory creatable), before anything flies; as
+    check_output_dir, nothing it creates is left."""
     if path.is_dir():
         raise OutputDirError(f"{option} {path}: is a directory; expected a file name")
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        probe = _temp_name(path)
-        _create(probe)
-        probe.unlink()
+        _probe_writable(path.parent, path.name)
     except OSError as exc:
         raise OutputDirError(f"{option} {path}: cannot write there ({exc.strerror or exc})") from None
+
+
+def _probe_writable(directory: Path, name: str = "probe") -> None:
+    """Create ``directory`` (and missing parents), write and remove a probe file in it, and
+    remove the directories this created (OSError if any step fails)."""
+    created = [d for d in (directory, *directory.parents) if not d.exists()]
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        probe = _temp_name(directory / name)
+        _create(probe)
+        probe.unlink()
+    finally:
+        for d in created:  # deepest first
+            try:
+                d.rmdir()
+            except OSError:  # not empty: something else (a concurrent run) writes there now
+                break
 
 
 def write_bytes(path: Path, data: bytes) -> None:

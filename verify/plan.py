@@ -73,8 +73,9 @@ def prepare(path: Path, seed: int | None = None, members: int = 1, member: int |
 
 def select_requirements(path: Path, scenario: Scenario, marks: Marks) -> list[preflight.Selected]:
     """The requirements the scenario verifies, in its order: each listed file's requirements that
-    apply to its spacecraft, or the ids it names (each must exist and apply)."""
-    selected = []
+    apply to its spacecraft, or the ids it names (each must exist and apply). A requirement id
+    is selected at most once (FieldError at the entry that selects it again)."""
+    selected, chosen = [], {}
     for i, ref in enumerate(scenario.requirements):
         req_path = (path.parent / ref.file).resolve()
         if not req_path.is_file():
@@ -84,18 +85,30 @@ def select_requirements(path: Path, scenario: Scenario, marks: Marks) -> list[pr
         entries = [preflight.Selected(r, req_path, req_marks, k) for k, r in enumerate(file.requirements)]
         by_id = {e.requirement.id: e for e in entries}
         if ref.ids is None:
-            selected += [e for e in entries if scenario.spacecraft.name in e.requirement.applies_to]
-            continue
-        for j, rid in enumerate(ref.ids):
-            key = ("requirements", i, "ids", j)
-            if rid not in by_id:
-                raise locate(path, marks, FieldError(key, f"no requirement {rid!r} in {ref.file} (it has {', '.join(by_id)})"))
-            if scenario.spacecraft.name not in by_id[rid].requirement.applies_to:
-                raise locate(path, marks, FieldError(
-                    key, f"{rid} applies to {by_id[rid].requirement.applies_to}, not to spacecraft {scenario.spacecraft.name!r}"
-                ))
-            selected.append(by_id[rid])
+            picks = [(("requirements", i, "file"), e) for e in entries if scenario.spacecraft.name in e.requirement.applies_to]
+        else:
+            picks = [(("requirements", i, "ids", j), rid) for j, rid in enumerate(ref.ids)]
+            try:
+                picks = [(key, _named(by_id, rid, ref.file, scenario.spacecraft.name, key)) for key, rid in picks]
+            except FieldError as err:
+                raise locate(path, marks, err) from None
+        for key, entry in picks:
+            rid = entry.requirement.id
+            if rid in chosen:
+                raise locate(path, marks, FieldError(key, f"requirement {rid} is already selected by {chosen[rid]}: "
+                                                          "a scenario verifies each requirement once"))
+            chosen[rid] = f"requirements[{i}] ({ref.file})"
+            selected.append(entry)
     return selected
+
+
+def _named(by_id: dict, rid: str, file: str, spacecraft: str, key: tuple) -> preflight.Selected:
+    """The entry of requirement ``rid``, which must exist and apply to ``spacecraft`` (FieldError at ``key``)."""
+    if rid not in by_id:
+        raise FieldError(key, f"no requirement {rid!r} in {file} (it has {', '.join(by_id)})")
+    if spacecraft not in by_id[rid].requirement.applies_to:
+        raise FieldError(key, f"{rid} applies to {by_id[rid].requirement.applies_to}, not to spacecraft {spacecraft!r}")
+    return by_id[rid]
 
 
 def pinned_member(draws: Draws | None, members: int, member: int | None) -> int | None:

@@ -41,11 +41,23 @@ class Quantity(Strict):
         return to_si(self.value, self.unit)
 
 
-class Duration(Quantity):
+class Delay(Quantity):
+    """A time from an event: zero or more, in a time unit."""
+
     @model_validator(mode="after")
     def _time(self):
         if si_unit(self.unit) != "s":
             raise FieldError(("unit",), f"expected a time unit (s, min), got {self.unit!r}")
+        if self.value < 0:
+            raise FieldError(("value",), f"a delay cannot be negative, got {self.value:g}")
+        return self
+
+
+class Duration(Delay):
+    """The length of a window: positive, in a time unit."""
+
+    @model_validator(mode="after")
+    def _positive(self):
         if self.value <= 0:
             raise FieldError(("value",), f"a duration must be positive, got {self.value:g}")
         return self
@@ -62,7 +74,7 @@ class Budget(Strict):
 
 class AfterEvent(Strict):
     event: str = Field(description="event kind, e.g. mode_active, eclipse_exit")
-    delay: Quantity | None = None
+    delay: Delay | None = None
 
 
 class Scope(Strict):

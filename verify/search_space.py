@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from adcs.scenario.dispersions import Parameter, leaves, path_text, rebuild
+from adcs.scenario.dispersions import Parameter, leaves, shift
 
 
 @dataclass(frozen=True)
@@ -41,8 +41,8 @@ class Coordinate:
         return flat[self.element or 0]
 
     def value(self, d: float) -> float:
-        """This coordinate's parameter value at deviation ``d`` (the key's unit)."""
-        return moved(self.nominal, d, self.param)
+        """This coordinate's value (of the parameter's first path) at deviation ``d``, in its key's unit."""
+        return shift(self.nominal, d * self.param.factors[0], self.param.spec.unit)
 
 
 def bounds(spec) -> tuple[float, float]:
@@ -73,24 +73,14 @@ def coordinates(params: list[Parameter]) -> list[Coordinate]:
     return out
 
 
-def moved(v: float, d: float, p: Parameter) -> float:
-    """A nominal element moved by deviation ``d`` (adcs.scenario.dispersions.Parameter.value's rule)."""
-    return v * (1.0 + d * p.factor / 100.0) if p.spec.unit == "%" else v + d * p.factor
-
-
 def values_of(params: list[Parameter], coords: list[Coordinate], d: np.ndarray) -> dict:
     """{path text: value} of every dispersed parameter at deviations ``d`` (one per coordinate;
     a parameter without a coordinate, of zero width, at its only deviation)."""
-    per_param: dict[int, list] = {}
+    deviations: dict[int, np.ndarray] = {}
     for c, di in zip(coords, d):
-        per_param.setdefault(id(c.param), []).append((c.element, float(di)))
+        deviation = deviations.setdefault(id(c.param), np.full(c.param.n, np.nan))
+        deviation[slice(None) if c.element is None else c.element] = di
     values = {}
     for p in params:
-        nominal = leaves(p.nominal)
-        flat = list(nominal)
-        for element, di in per_param.get(id(p)) or [(None, bounds(p.spec)[0])]:
-            for i in (range(len(flat)) if element is None else [element]):
-                flat[i] = moved(nominal[i], di, p)
-        value = rebuild(p.nominal, [float(v) for v in flat])
-        values |= {path_text(path): value for path in p.paths}
+        values |= p.moved(deviations.get(id(p), bounds(p.spec)[0]))
     return values

@@ -262,6 +262,22 @@ def load_yaml(path: str | Path) -> tuple[Any, Marks]:
     return data, loader.path_marks
 
 
+def marks_of(text: str, path: str | Path) -> Marks:
+    """The marks of a document's text, YAML or JSON (which YAML reads: a JSON file's problems
+    are reported at their line too); empty if the text does not read as YAML."""
+    try:
+        loader = _MarkingLoader(text, str(path))
+    except yaml.YAMLError:
+        return Marks()
+    try:
+        loader.load()
+    except (yaml.YAMLError, ConfigError, RecursionError):
+        return Marks()
+    finally:
+        loader.dispose()
+    return loader.path_marks
+
+
 def validate(model_cls: type[M], data: Any, marks: Marks, path: str | Path, *, context: Any = None) -> M:
     """Validate ``data`` as ``model_cls``; on failure raise one ConfigError carrying every problem."""
     try:

@@ -195,44 +195,64 @@ def stream_of(path: tuple) -> int:
 
 
 class Parameter:
-    """One dispersed parameter: its concrete path(s), nominal value and distribution."""
+    """One dispersed parameter: its concrete path(s), each path's nominal value, and the
+    distribution of the deviation they share. A shared draw moves every path from its own
+    nominal, in its own key's unit: d (the spec's unit) * factors[j] is path j's deviation."""
 
-    def __init__(self, spec, index: int, paths: list[tuple], nominal):
-        self.spec, self.index, self.paths, self.nominal = spec, index, paths, nominal
-        self.n = len(leaves(nominal))
+    def __init__(self, spec, index: int, paths: list[tuple], nominals: list):
+        self.spec, self.index, self.paths, self.nominals = spec, index, paths, nominals
+        self.n = len(leaves(nominals[0]))
         self.stream = stream_of(paths[0])
-        unit = spec.unit
-        if unit is None or unit == "%":
-            self.factor = 1.0
-        else:
-            key_unit = _key_unit(paths[0])
-            if key_unit is None:
-                raise FieldError(("dispersions", index, "unit"), f"{path_text(paths[0])}'s key names no unit: give the deviation in the key's own unit (omit 'unit') or in \"%\"")
-            if UNITS[unit][1] != UNITS[key_unit][1]:
-                raise FieldError(("dispersions", index, "unit"), f"{unit!r} does not measure {path_text(paths[0])} ({key_unit})")
-            self.factor = UNITS[unit][0] / UNITS[key_unit][0]
+        self.factors = [_factor(spec, index, path) for path in paths]
+        if spec.unit is None and len({_key_unit(path) for path in paths}) > 1:
+            raise FieldError(("dispersions", index, "unit"), "the paths that share this draw are written in different units ("
+                             + ", ".join(f"{path_text(p)}: {_key_unit(p) or 'none'}" for p in paths)
+                             + "): give the deviation's unit (\"%\" or one unit of their common quantity)")
 
     @property
     def name(self) -> str:
         return path_text(self.paths[0])
 
-    def value(self, seed: int, member: int):
-        """Member ``member``'s value (the nominal's nesting, the key's unit)."""
-        rng = np.random.default_rng(np.random.SeedSequence([int(seed) % 2**64, int(member), self.stream]))
-        d = self.spec.draw(rng, self.n if self.spec.per_element else 1) * self.factor
-        d = np.broadcast_to(d, (self.n,))
-        flat = leaves(self.nominal)
-        if self.spec.unit == "%":
-            out = [v * (1.0 + di / 100.0) for v, di in zip(flat, d)]
-        else:
-            out = [v + di for v, di in zip(flat, d)]
-        return rebuild(self.nominal, [float(v) for v in out])
+    @property
+    def nominal(self):
+        """The first path's nominal (the one a search coordinate is named and shown by)."""
+        return self.nominals[0]
 
-    def probe(self):
-        """The nominal moved by one scale of the distribution (a check that the simulator sees it)."""
-        flat, s = leaves(self.nominal), self.spec.scale() * self.factor
-        out = [v * (1.0 + s / 100.0) if self.spec.unit == "%" else v + s for v in flat]
-        return rebuild(self.nominal, out)
+    def deviation(self, seed: int, member: int) -> np.ndarray:
+        """Member ``member``'s deviation per element, in the spec's unit."""
+        rng = np.random.default_rng(np.random.SeedSequence([int(seed) % 2**64, int(member), self.stream]))
+        return np.broadcast_to(self.spec.draw(rng, self.n if self.spec.per_element else 1), (self.n,))
+
+    def moved(self, d) -> dict[str, Any]:
+        """{path text: value} of every path moved by the deviation ``d`` (per element, the spec's unit)."""
+        d = np.broadcast_to(np.asarray(d, dtype=float), (self.n,))
+        return {path_text(path): rebuild(nominal, [shift(v, di * factor, self.spec.unit) for v, di in zip(leaves(nominal), d)])
+                for path, nominal, factor in zip(self.paths, self.nominals, self.factors)}
+
+    def values(self, seed: int, member: int) -> dict[str, Any]:
+        """{path text: value} of member ``member`` (each path in its key's unit)."""
+        return self.moved(self.deviation(seed, member))
+
+    def probe(self) -> dict[str, Any]:
+        """Every path moved by one scale of the distribution (a check that the simulator sees it)."""
+        return self.moved(self.spec.scale())
+
+
+def shift(value: float, d: float, unit: str | None) -> float:
+    """A nominal element moved by a deviation ``d`` already in its key's unit (or in percent)."""
+    return float(value * (1.0 + d / 100.0) if unit == "%" else value + d)
+
+
+def _factor(spec, index: int, path: tuple) -> float:
+    """Key units per unit of the deviation, for one path (FieldError if the unit cannot measure it)."""
+    if spec.unit is None or spec.unit == "%":
+        return 1.0
+    key_unit = _key_unit(path)
+    if key_unit is None:
+        raise FieldError(("dispersions", index, "unit"), f"{path_text(path)}'s key names no unit: give the deviation in the key's own unit (omit 'unit') or in \"%\"")
+    if UNITS[spec.unit][1] != UNITS[key_unit][1]:
+        raise FieldError(("dispersions", index, "unit"), f"{spec.unit!r} does not measure {path_text(path)} ({key_unit})")
+    return UNITS[spec.unit][0] / UNITS[key_unit][0]
 
 
 def parameters(dispersions, nominal_tree: dict) -> list[Parameter]:
@@ -255,27 +275,27 @@ def parameters(dispersions, nominal_tree: dict) -> list[Parameter]:
             for p, v in zip(concrete, values):
                 if leaves(v) is None:
                     raise FieldError(where, f"{path_text(p)} is {v!r}: only numbers, vectors and matrices of numbers can be dispersed")
-                if p in seen:
+                overlap = next((q for q in seen if p[:len(q)] == q or q[:len(p)] == p), None)
+                if overlap == p:
                     raise FieldError(where, f"{path_text(p)} is already dispersed by dispersions[{seen[p]}]")
+                if overlap is not None:
+                    raise FieldError(where, f"{path_text(p)} overlaps {path_text(overlap)}, dispersed by dispersions[{seen[overlap]}] "
+                                            "(a vector and its elements cannot both be dispersed)")
                 seen[p] = i
             groups.append(concrete)
         if len(groups) == 1:  # [*]: each entry its own parameter
-            out += [Parameter(spec, i, [p], _get(nominal_tree, p)) for p in groups[0]]
+            out += [Parameter(spec, i, [p], [_get(nominal_tree, p)]) for p in groups[0]]
         else:  # tied paths share one draw: they must have the same shape
             shapes = {len(leaves(_get(nominal_tree, g[0]))) for g in groups}
             if len(shapes) != 1:
                 raise FieldError(("dispersions", i, "parameter"), "paths that share one draw must have the same number of elements")
-            out.append(Parameter(spec, i, [g[0] for g in groups], _get(nominal_tree, groups[0][0])))
+            out.append(Parameter(spec, i, [g[0] for g in groups], [_get(nominal_tree, g[0]) for g in groups]))
     return out
 
 
 def member_values(params: list[Parameter], seed: int, member: int) -> dict[str, Any]:
     """{path text: value} of one member (every tied path listed)."""
-    values = {}
-    for p in params:
-        v = p.value(seed, member)
-        values |= {path_text(path): v for path in p.paths}
-    return values
+    return {text: v for p in params for text, v in p.values(seed, member).items()}
 
 
 def with_values(raw: dict, values: dict[str, Any]) -> dict:

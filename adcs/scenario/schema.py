@@ -544,9 +544,12 @@ class Scenario(Strict):
         estimator = self.flight_software.estimator
         if estimator != "truth":
             fitted = self.spacecraft.sensors.fitted()
-            for j, name in enumerate(estimator.cascade_order or []):
+            named = [(("cascade_order", j), name) for j, name in enumerate(estimator.cascade_order or [])]
+            named += [(("noise_conditions", i, "sensors_off", j), name)
+                      for i, condition in enumerate(estimator.noise_conditions) for j, name in enumerate(condition.sensors_off)]
+            for where, name in named:
                 if name not in fitted:
-                    raise FieldError(("flight_software", "estimator", "cascade_order", j),
+                    raise FieldError(("flight_software", "estimator") + where,
                                      f"{name!r} is not fitted (spacecraft.sensors lists {fitted or 'none'})")
             if not set(fitted) & {"magnetometer", "sun_sensors", "star_tracker"}:
                 raise FieldError(("flight_software", "estimator"),

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pydantic
 
-from adcs.core.loader import dotted_path  # the one dotted-path spelling
+from adcs.core.loader import ConfigError, FieldError, locate, marks_of, validate
 from verify.gates.tolerances import Tolerances
 
 FORMAT = "adcs-verify baseline 1"
@@ -83,13 +83,13 @@ def load_baseline(path: Path) -> dict[str, _Run]:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise BaselineError([f"{path}:{exc.lineno}:{exc.colno}: <syntax>: {exc.msg}"]) from None
+    marks = marks_of(text, path)
     try:
-        document = _Document.model_validate(data)
-    except pydantic.ValidationError as exc:
-        raise BaselineError([f"{path}: {dotted_path(e['loc']) or '<document>'}: {e['msg']}"
-                             for e in exc.errors(include_url=False)]) from None
+        document = validate(_Document, data, marks, path)
+    except ConfigError as err:
+        raise BaselineError([problem.one_line() for problem in err.problems]) from None
     if document.format != FORMAT:
-        raise BaselineError([f"{path}: format: {document.format!r} is not {FORMAT!r} (nor a results.json)"])
+        raise BaselineError([locate(path, marks, FieldError(("format",), f"{document.format!r} is not {FORMAT!r} (nor a results.json)")).one_line()])
     return {run.name: run for run in document.runs}
 
 
