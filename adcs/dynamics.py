@@ -43,6 +43,21 @@ from adcs.core.batching import batched
 from adcs.core.channels import ChannelSpec
 
 
+def physical_inertia(inertia, name: str = "inertia_kg_m2") -> str | None:
+    """Why ``inertia`` (3x3, kg m^2) is no rigid body's inertia tensor, or None: it must be
+    symmetric, positive definite, and its principal moments obey I1 + I2 >= I3."""
+    inertia = np.array(inertia, dtype=float)
+    if not np.allclose(inertia, inertia.T, rtol=0.0, atol=1e-12):
+        return f"{name} must be symmetric (I_ij = I_ji)"
+    principal = np.linalg.eigvalsh(inertia)
+    if principal[0] <= 0.0:
+        return f"{name} must be positive definite; principal moments {principal.tolist()}"
+    a, b, c = principal
+    if a + b < c * (1.0 - 1e-9):
+        return f"principal moments {principal.tolist()} violate the triangle inequality I1 + I2 >= I3"
+    return None
+
+
 class TruthRecord(NamedTuple):
     """The plant's true state at each frame sample, (N, T, ...)."""
 

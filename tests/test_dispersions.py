@@ -60,3 +60,15 @@ def test_one_shared_draw_equals_the_draw_of_its_first_path_alone():
     a = [member_values(alone, 1, m)["wheels[0].settling_s"] for m in range(8)]
     t = [member_values(tied, 1, m)["wheels[0].settling_s"] for m in range(8)]
     assert a == t and np.ptp(a) > 0
+
+
+@pytest.mark.parametrize("path, reason", [
+    ("wheels[5].lag_s", "wheels[5] is not there (the list has 1 entry)"),
+    ("wheels[0].nothing_s", "wheels[0].nothing_s is not there"),
+    ("sensor.noise_arcsec", "sensor is not in this scenario"),
+    ("inertia_kg_m2[0][0].x", "inertia_kg_m2[0][0] is not a section with keys"),
+])
+def test_a_path_the_scenario_does_not_have_is_named_in_words(path, reason):
+    with pytest.raises(FieldError) as err:
+        parameters([_spec(path)], NOMINAL | {"sensor": None})
+    assert reason in str(err.value) and "object" not in str(err.value)

@@ -117,7 +117,7 @@ def draws_of(path: Path, raw: dict, marks: Marks, scenario: Scenario, seed: int)
         per_member, shared = dispersion_reach(scenario, probe, path.parent)
         if shared:
             raise locate(path, marks, FieldError(where, f"{p.name} changes {', '.join(shared)}, which the members of a batch share "
-                                                        "(time grid, environment, schedules' times): it cannot be dispersed"))
+                                                        "(time grid, environment, disturbance model, schedules' times): it cannot be dispersed"))
         if not per_member:
             raise locate(path, marks, FieldError(where, f"dispersing {p.name} changes nothing the simulator flies "
                                                         "(is its model fitted and enabled?)"))

@@ -90,7 +90,7 @@ def run_main(argv: list[str]) -> int:
     if not 1 <= args.members <= 100_000:
         parser.error(f"--monte-carlo={args.members}: expected a whole number from 1 to 100000")
     if args.member is not None and not 0 <= args.member <= 2**31:
-        parser.error(f"--member={args.member}: expected a member number from 0")
+        parser.error(f"--member={args.member}: expected a member number from 0 to 2**31")
     if args.member is not None and args.members > 1:
         parser.error("--member K flies one member alone: it does not combine with --monte-carlo")
     if args.workers is not None and not 1 <= args.workers <= 512:

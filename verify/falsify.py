@@ -69,6 +69,8 @@ PENALTY = 1e6
 BISECT_TOL = 0.002
 #: points per bisection batch
 BISECT_POINTS = 7
+#: most simulations a search may take: as many as the largest campaign (--monte-carlo)
+MAX_BUDGET = 100_000
 
 
 @dataclass
@@ -346,8 +348,8 @@ def falsify_main(argv: list[str]) -> int:
     parser.add_argument("--out", type=Path, default=Path("."), metavar="DIR",
                         help="write the counterexample and falsify.json here (default: the current directory)")
     args = parser.parse_args(argv)
-    if args.budget < 1:
-        parser.error(f"--budget={args.budget}: expected at least 1 simulation")
+    if not 1 <= args.budget <= MAX_BUDGET:
+        parser.error(f"--budget={args.budget}: expected a whole number of simulations from 1 to {MAX_BUDGET}")
     if args.seed is not None and not 0 <= args.seed <= 2**63 - 1:
         parser.error(f"--seed={args.seed}: expected a whole number from 0 to 2**63 - 1")
     log = lambda msg: print(msg, file=sys.stderr, flush=True)  # noqa: E731

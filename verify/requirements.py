@@ -41,6 +41,26 @@ class Quantity(Strict):
         return to_si(self.value, self.unit)
 
 
+class Bound(Quantity):
+    """A bound on a magnitude |signal|: zero or more (a negative one could never be met)."""
+
+    @model_validator(mode="after")
+    def _not_negative(self):
+        if self.value < 0:
+            raise FieldError(("value",), f"a bound on |signal| cannot be negative, got {self.value:g}")
+        return self
+
+
+class Band(Quantity):
+    """A settling band about zero error: positive."""
+
+    @model_validator(mode="after")
+    def _positive(self):
+        if self.value <= 0:
+            raise FieldError(("value",), f"a settling band must be positive, got {self.value:g}")
+        return self
+
+
 class Delay(Quantity):
     """A time from an event: zero or more, in a time unit."""
 
@@ -140,7 +160,7 @@ class FractionWithin(_Magnitude):
     of the trigger's events."""
 
     type: Literal["fraction_within"]
-    bound: Quantity
+    bound: Bound
 
 
 class AtEvents(_Magnitude):
@@ -157,7 +177,7 @@ class SettlingTime(_Magnitude):
 
     type: Literal["settling_time"]
     band_fraction: float | None = Field(None, gt=0, lt=1)
-    band: Quantity | None = None
+    band: Band | None = None
     window: Duration | None = Field(None, description="how long after each trigger the band must hold at most")
 
     @model_validator(mode="after")
@@ -171,7 +191,7 @@ class LockDuration(_Magnitude):
     """The longest continuous interval of the window with |signal| <= bound."""
 
     type: Literal["lock_duration"]
-    bound: Quantity
+    bound: Bound
 
 
 class Stability(Strict):
@@ -243,11 +263,11 @@ class RequirementFile(Strict):
     @field_validator("requirements")
     @classmethod
     def _unique_ids(cls, reqs):
-        seen = set()
-        for r in reqs:
+        seen = {}
+        for k, r in enumerate(reqs):
             if r.id in seen:
-                raise ValueError(f"requirement id {r.id!r} appears twice")
-            seen.add(r.id)
+                raise FieldError((k, "id"), f"requirement id {r.id!r} appears twice (first as requirements[{seen[r.id]}])")
+            seen[r.id] = k
         return reqs
 
 

@@ -27,7 +27,7 @@ measured from the run (``from: orbit_period``). Streamed runs write no plots and
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -252,24 +252,28 @@ def check(plan, run_name: str, out: Path | None) -> list[str]:
     """Problems of a streamed plan found before it flies (one line each): it needs --out, every
     selected requirement must be evaluable from the files (:func:`problem`), and the stream
     directory must not hold another run's segments."""
-    from adcs.core.loader import FieldError, locate
+    from adcs.core.loader import FieldError, load_yaml, locate
     from adcs.fly.run import file_sha256
     from adcs.fly.segments import frames_per_segment
     from adcs.fly.stream import StreamError, check_stream_dir, manifest_for
 
     if plan.scenario.simulation.stream is None:
         return []
+    marks = load_yaml(plan.path)[1]
+
+    def at_stream(message: str) -> str:
+        return locate(plan.path, marks, FieldError(("simulation", "stream"), message)).one_line()
+
     out_problems = []
     if plan.members > 1:
-        out_problems.append(f"{plan.path}: simulation.stream: a streamed run flies one member; a campaign (--monte-carlo) "
-                            "of a long run is not supported")
+        out_problems.append(at_stream("a streamed run flies one member; a campaign (--monte-carlo) of a long run is not supported"))
     for sel in plan.selected:
         why = problem(sel.requirement)
         if why:
             err = locate(sel.file, sel.marks, FieldError(("requirements", sel.index, "metric"), f"{sel.requirement.id}: {why}"))
             out_problems += [p.one_line() for p in err.problems]
     if out is None:
-        out_problems.append(f"{plan.path}: simulation.stream: a streamed run writes its segments under --out DIR; give --out")
+        out_problems.append(at_stream("a streamed run writes its segments under --out DIR; give --out"))
         return out_problems
     timing = plan.built.inputs.timing
     manifest = manifest_for(plan.built, frames_per_segment(timing, plan.scenario.simulation.stream),
@@ -277,7 +281,7 @@ def check(plan, run_name: str, out: Path | None) -> list[str]:
     try:
         check_stream_dir(stream_dir(out, run_name), manifest)
     except StreamError as err:
-        out_problems.append(f"{plan.path}: simulation.stream: {err}")
+        out_problems.append(at_stream(str(err)))
     return out_problems
 
 
@@ -299,4 +303,8 @@ def execute_streamed(plan, run_name: str, out: Path, log) -> RunRecord:
     summary = summarise(stream)
     run = RunRecord.of(plan, run_name, provenance["scenario_sha256"])
     run.results = [evaluate_batch_streamed(sel.requirement, stream, summary) for sel in plan.selected]
+    if plan.member is not None:  # member K alone: its verdicts and its dispersed values carry its number
+        run.results = [replace(r, members=[replace(v, member=plan.member) for v in r.members]) for r in run.results]
+        if plan.draws is not None:
+            run.member_parameters = [{"member": plan.member, "values": plan.draws.values(plan.member)}]
     return run

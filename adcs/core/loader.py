@@ -221,22 +221,28 @@ class _MarkingLoader(yaml.SafeLoader):
         return ConfigError(self.path, message, line=line, column=column, field=dotted_path(path))
 
 
-def load_yaml(path: str | Path) -> tuple[Any, Marks]:
-    """Read and parse a YAML file whose top level is a mapping; return the data and its marks."""
+def read_text(path: str | Path, kind: str) -> str:
+    """The UTF-8 text of the file at ``path`` (a BOM dropped); ConfigError naming ``kind`` (e.g.
+    "a YAML file") if it is absent, not a file, unreadable, or not UTF-8 (at the bad byte's line)."""
     path, file = str(path), Path(path)
     if not file.exists():
         raise ConfigError(path, "no such file")
     if not file.is_file():
-        raise ConfigError(path, "not a regular file; expected a YAML file")
+        raise ConfigError(path, f"not a regular file; expected {kind}")
     try:
-        text = file.read_text(encoding="utf-8-sig")
+        return file.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as exc:
         line = exc.object[: exc.start].count(b"\n") + 1
         column = exc.start - exc.object.rfind(b"\n", 0, exc.start)
-        raise ConfigError(path, "not UTF-8 text; expected a YAML text file", line=line, column=column, field=TEXT) from None
+        raise ConfigError(path, f"not UTF-8 text; expected {kind}", line=line, column=column, field=TEXT) from None
     except OSError as exc:
         raise ConfigError(path, f"cannot read file: {exc.strerror or exc}") from None
 
+
+def load_yaml(path: str | Path) -> tuple[Any, Marks]:
+    """Read and parse a YAML file whose top level is a mapping; return the data and its marks."""
+    path = str(path)
+    text = read_text(path, "a YAML file")
     try:
         loader = _MarkingLoader(text, path)
     except yaml.reader.ReaderError as exc:

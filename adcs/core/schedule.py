@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from numba import njit
 
+from adcs.core.loader import FieldError
+
 
 @njit(cache=True)
 def schedule_index(times, t, index):
@@ -19,6 +21,8 @@ def strictly_ascending(rows):
     """Schedule rows (each with ``time_s``) unchanged, or ValueError if their times do not strictly
     ascend (the check every schedule of a scenario shares)."""
     times = [r.time_s for r in rows or []]
-    if any(b <= a for a, b in zip(times, times[1:])):
-        raise ValueError(f"rows must be in strictly ascending time_s order, got {times}")
+    for j in range(1, len(times)):
+        if times[j] <= times[j - 1]:
+            raise FieldError((j, "time_s"), f"time_s={times[j]:g} is not after the previous row's {times[j - 1]:g}: "
+                                            "rows must be in strictly ascending time_s order")
     return rows

@@ -326,6 +326,9 @@ def dispersion_reach(nominal: Scenario, probe: Scenario, scenario_dir: Path) -> 
         ctx_probe = _shared(probe)
     ctx = _shared(nominal)
     shared = [name for name in ("timing", "t_s", "env", "albedo") if not _same_tree(getattr(ctx, name), getattr(ctx_probe, name))]
+    # the disturbance model is the batch's, but for the inertia: each member's own (simulation._member_models)
+    if not _same_tree(ctx.disturbances._replace(inertia_b_kg_m2=None), ctx_probe.disturbances._replace(inertia_b_kg_m2=None)):
+        shared.append("disturbances")
     keys = member_keys(0, [0])
     one, one_guidance, _ = _member_inputs(nominal, ctx, scenario_dir, keys)
     with derived_cache.lookup_only():

@@ -45,6 +45,7 @@ from adcs.core.batching import batched
 from adcs.core.channels import ChannelSpec
 from adcs.core.loader import ConfigModel, FieldError
 from adcs.core.units import ARCSEC, DEG, MILLI
+from adcs.dynamics import physical_inertia
 from adcs.fsw.ekf import (
     N_ERROR,
     SENSOR_NAMES,
@@ -94,6 +95,11 @@ class MeasurementSigmaSpec(ConfigModel):
         """(4,) sigmas in SI, in the order of adcs.fsw.ekf.SENSOR_NAMES."""
         return np.array([self.gyro_deg_s * DEG, self.magnetometer_deg * DEG, self.sun_sensors_deg * DEG,
                          self.star_tracker_arcsec * ARCSEC])
+
+
+#: measurement_sigma key -> the sensor it is the noise of
+SIGMA_SENSOR = {"gyro_deg_s": "gyro", "magnetometer_deg": "magnetometer", "sun_sensors_deg": "sun_sensors",
+                "star_tracker_arcsec": "star_tracker"}
 
 
 class PartialSigmaSpec(ConfigModel):
@@ -167,13 +173,46 @@ class EkfConfig(ConfigModel):
     noise_conditions: list[NoiseCondition] = Field(default_factory=list)
     initial: EkfInitialSpec = EkfInitialSpec()
 
+    @field_validator("inertia_kg_m2")
+    @classmethod
+    def _physical_inertia(cls, v):
+        problem = None if v is None else physical_inertia(v)
+        if problem:
+            raise ValueError(problem)
+        return v
+
     @model_validator(mode="after")
     def _order(self):
-        order = self.cascade_order or []
-        for j, name in enumerate(order):
-            if name in order[:j]:
-                raise FieldError(("cascade_order", j), f"{name!r} is listed twice")
+        if self.cascade_order is not None and self.update != "cascaded":
+            raise FieldError(("cascade_order",), f"orders the cascaded updates: it does not apply to update: {self.update}")
+        if self.cascade_order == []:
+            raise FieldError(("cascade_order",), "is empty: list the sensors in their update order, or omit it for the reference's order")
+        named = [(("cascade_order", j), name, self.cascade_order[:j]) for j, name in enumerate(self.cascade_order or [])]
+        named += [(("noise_conditions", i, "sensors_off", j), name, c.sensors_off[:j])
+                  for i, c in enumerate(self.noise_conditions) for j, name in enumerate(c.sensors_off)]
+        for where, name, before in named:
+            if name in before:
+                raise FieldError(where, f"{name!r} is listed twice")
+        for j, later in enumerate(self.noise_conditions):
+            for i, earlier in enumerate(self.noise_conditions[:j]):
+                if set(earlier.sensors_off) <= set(later.sensors_off):
+                    raise FieldError(("noise_conditions", j, "sensors_off"),
+                                     f"can never apply: noise_conditions[{i}] (sensors_off {earlier.sensors_off}) matches "
+                                     "whenever this one does, and the first condition that matches wins")
         return self
+
+    def sensors_named(self) -> list[tuple[tuple, str]]:
+        """(where, sensor name) of every sensor this section names: the cascade order, the noise
+        conditions, and the measurement sigmas and gyro settings it states (for the check that each is fitted)."""
+        named = [(("cascade_order", j), name) for j, name in enumerate(self.cascade_order or [])]
+        for i, condition in enumerate(self.noise_conditions):
+            named += [(("noise_conditions", i, "sensors_off", j), name) for j, name in enumerate(condition.sensors_off)]
+            named += [(("noise_conditions", i, "measurement_sigma", key), SIGMA_SENSOR[key])
+                      for key in sorted(condition.measurement_sigma.model_fields_set)]
+        named += [(("measurement_sigma", key), SIGMA_SENSOR[key]) for key in sorted(self.measurement_sigma.model_fields_set)]
+        named += [((key,), "gyro") for key in ("gyro_power_cycle_s", "estimate_gyro_bias")
+                  if key in self.model_fields_set and getattr(self, key) not in (None, False)]
+        return named
 
 
 def default_order(fitted: list[str]) -> list[str]:

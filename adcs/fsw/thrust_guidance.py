@@ -243,12 +243,18 @@ class ThrustGuidanceConfig(ConfigModel):
     def _consistent(self):
         s = self.settings()
         deg = 1.0 / DEG
+        if not s.shift_min_rad < s.shift_max_rad:
+            raise FieldError(("shift_min_deg",), f"shift_min_deg={s.shift_min_rad * deg:g} must be below "
+                             f"shift_max_deg={s.shift_max_rad * deg:g}")
         if not s.shift_min_rad < s.shift_mean_rad < s.shift_max_rad:
             raise FieldError(("shift_mean_deg",), f"shift_mean_deg={s.shift_mean_rad * deg:g} must lie strictly between "
                              f"shift_min_deg={s.shift_min_rad * deg:g} and shift_max_deg={s.shift_max_rad * deg:g}")
         if s.adjustment_times_s and s.adjustment_times_s[-1] >= s.cycle_s:
             raise FieldError(("adjustment_times_s",), f"adjustment_times_s={list(s.adjustment_times_s)} must lie "
                              f"within the cycle (cycle_s={s.cycle_s:g})")
+        if s.adjustment_times_s and s.adjustment_times_s[-1] >= s.firing_time_s:
+            raise FieldError(("adjustment_times_s",), f"adjustment_times_s={list(s.adjustment_times_s)} must come before "
+                             f"the firing (firing_time_s={s.firing_time_s:g}): the adjustments refine the vector it fires along")
         if s.firing_time_s + s.firing_duration_s > s.cycle_s * (1 + 1e-12):
             raise FieldError(("firing_time_s",), f"the firing (firing_time_s={s.firing_time_s:g} + firing_duration_s="
                              f"{s.firing_duration_s:g}) must end within the cycle (cycle_s={s.cycle_s:g})")

@@ -162,6 +162,23 @@ def _expand(tree: Any, path: tuple, done: tuple = ()) -> list[tuple]:
     return [done + path]
 
 
+def _absent(tree: Any, path: tuple) -> str:
+    """Which first part of ``path`` the scenario does not have, in words."""
+    for i, part in enumerate(path):
+        here = path_text(path[: i + 1])
+        if isinstance(part, str):
+            if not isinstance(tree, dict) or part not in tree:
+                return f"{here} is not there" if isinstance(tree, dict) else f"{path_text(path[:i])} is not a section with keys"
+        elif part == "*" or not isinstance(tree, list) or part >= len(tree):
+            return f"{path_text(path[:i])} is not a list" if not isinstance(tree, list) else f"{here} is not there (the list has {len(tree)} entr{'y' if len(tree) == 1 else 'ies'})"
+        if part == "*":
+            return f"{here}: [*] over an empty list"
+        tree = tree[part]
+        if tree is None:
+            return f"{here} is not in this scenario"
+    return "absent"
+
+
 def _is_number(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool)
 
@@ -269,8 +286,8 @@ def parameters(dispersions, nominal_tree: dict) -> list[Parameter]:
                 values = [_get(nominal_tree, p) for p in concrete]
             except ValueError as exc:
                 raise FieldError(where, str(exc)) from None
-            except (KeyError, IndexError, TypeError) as exc:
-                raise FieldError(where, f"{text!r} names no parameter of this scenario ({exc.args[0] if exc.args else 'absent'} is not there; "
+            except (KeyError, IndexError, TypeError):
+                raise FieldError(where, f"{text!r} names no parameter of this scenario ({_absent(nominal_tree, parse_path(text))}; "
                                  "an optional model must be in the file for its parameters to be dispersed)") from None
             for p, v in zip(concrete, values):
                 if leaves(v) is None:

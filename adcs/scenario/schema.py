@@ -19,6 +19,7 @@ from adcs.core.attitude import quat_from_axis_angle
 from adcs.core.loader import ConfigModel as Strict, FieldError
 from adcs.core.schedule import strictly_ascending
 from adcs.core.units import DEG
+from adcs.dynamics import physical_inertia
 from adcs.environment.config import EnvironmentConfig
 from adcs.fsw.estimator import EkfConfig
 from adcs.fsw.guidance import TargetLawConfig, target_law_problems
@@ -162,15 +163,9 @@ class SpacecraftSpec(Strict):
     @field_validator("inertia_kg_m2")
     @classmethod
     def _physical_inertia(cls, v):
-        inertia = np.array(v, dtype=float)
-        if not np.allclose(inertia, inertia.T, rtol=0.0, atol=1e-12):
-            raise ValueError("inertia_kg_m2 must be symmetric (I_ij = I_ji)")
-        principal = np.linalg.eigvalsh(inertia)
-        if principal[0] <= 0.0:
-            raise ValueError(f"inertia_kg_m2 must be positive definite; principal moments {principal.tolist()}")
-        a, b, c = principal
-        if a + b < c * (1.0 - 1e-9):
-            raise ValueError(f"principal moments {principal.tolist()} violate the triangle inequality I1 + I2 >= I3")
+        problem = physical_inertia(v)
+        if problem:
+            raise ValueError(problem)
         return v
 
     def unit_wheel_axes(self) -> np.ndarray:
@@ -427,7 +422,7 @@ class Scenario(Strict):
     def _one_at_a_time(cls, rows):
         for i in range(1, len(rows)):
             if rows[i].start_s < rows[i - 1].start_s + rows[i - 1].duration_s:
-                raise ValueError(f"observation {i} starts at {rows[i].start_s:g} s, before observation {i - 1} ends "
+                raise FieldError((i, "start_s"), f"observation {i} starts at {rows[i].start_s:g} s, before observation {i - 1} ends "
                                  f"({rows[i - 1].start_s + rows[i - 1].duration_s:g} s): one observation at a time")
         return rows
 
@@ -544,13 +539,19 @@ class Scenario(Strict):
         estimator = self.flight_software.estimator
         if estimator != "truth":
             fitted = self.spacecraft.sensors.fitted()
-            named = [(("cascade_order", j), name) for j, name in enumerate(estimator.cascade_order or [])]
-            named += [(("noise_conditions", i, "sensors_off", j), name)
-                      for i, condition in enumerate(estimator.noise_conditions) for j, name in enumerate(condition.sensors_off)]
-            for where, name in named:
+            for where, name in estimator.sensors_named():
                 if name not in fitted:
                     raise FieldError(("flight_software", "estimator") + where,
                                      f"{name!r} is not fitted (spacecraft.sensors lists {fitted or 'none'})")
+            missing = [name for name in fitted if estimator.cascade_order is not None and name not in estimator.cascade_order]
+            if missing:
+                raise FieldError(("flight_software", "estimator", "cascade_order"),
+                                 f"lacks {', '.join(map(repr, missing))}, fitted: the order lists every fitted sensor's update "
+                                 "(a sensor the filter should not use is one not in spacecraft.sensors)")
+            cycle, period = estimator.gyro_power_cycle_s, self.flight_software.control_period_s
+            if cycle is not None and cycle < period:
+                raise FieldError(("flight_software", "estimator", "gyro_power_cycle_s"),
+                                 f"{cycle:g} s is shorter than the control period ({period:g} s), at which the flight software commands")
             if not set(fitted) & {"magnetometer", "sun_sensors", "star_tracker"}:
                 raise FieldError(("flight_software", "estimator"),
                                  "the EKF needs an attitude sensor: a magnetometer, sun sensors or a star tracker in spacecraft.sensors")

@@ -20,10 +20,11 @@ from __future__ import annotations
 import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Literal
 
 import pydantic
 
-from adcs.core.loader import ConfigError, FieldError, locate, marks_of, validate
+from adcs.core.loader import ConfigError, FieldError, Marks, locate, marks_of, read_text, validate
 from verify.gates.tolerances import Tolerances
 
 FORMAT = "adcs-verify baseline 1"
@@ -38,9 +39,9 @@ class BaselineError(Exception):
         self.problems = problems
 
 
-class _Requirement(pydantic.BaseModel, extra="ignore"):
+class _Requirement(pydantic.BaseModel, extra="ignore", allow_inf_nan=False):
     id: str
-    verdict: str
+    verdict: Literal["pass", "fail", "untested", "error"]
     value: float | None
     margin: float | None
     unit: str = ""
@@ -49,13 +50,41 @@ class _Requirement(pydantic.BaseModel, extra="ignore"):
 class _Run(pydantic.BaseModel, extra="ignore"):
     name: str
     spacecraft: str
-    members: int = 1
+    members: int = pydantic.Field(1, ge=1)
     requirements: list[_Requirement]
+
+    @pydantic.field_validator("requirements")
+    @classmethod
+    def _once(cls, requirements):
+        _unique([r.id for r in requirements], "id", "requirement")
+        return requirements
 
 
 class _Document(pydantic.BaseModel, extra="ignore"):
     format: str = FORMAT  # a results.json has none
     runs: list[_Run]
+
+    @pydantic.field_validator("runs")
+    @classmethod
+    def _once(cls, runs):
+        _unique([r.name for r in runs], "name", "run")
+        return runs
+
+
+def _unique(names: list[str], key: str, what: str) -> None:
+    """FieldError at the second of two entries with the same ``key`` (an ambiguous baseline)."""
+    for j, name in enumerate(names):
+        if name in names[:j]:
+            raise FieldError((j, key), f"{what} {name!r} appears twice (first as entry {names.index(name)})")
+
+
+@dataclass(frozen=True)
+class Baseline:
+    """A loaded baseline: its runs by name and where each is written (for messages)."""
+
+    path: Path
+    runs: dict[str, _Run]
+    marks: Marks
 
 
 @dataclass(frozen=True)
@@ -71,14 +100,14 @@ class Change:
     allowed_shrink: float | None  # the tolerance, in the requirement's unit
 
 
-def load_baseline(path: Path) -> dict[str, _Run]:
-    """{run name: run} of the baseline at ``path``; raises BaselineError."""
+def load_baseline(path: Path) -> Baseline:
+    """The baseline at ``path``; raises BaselineError (each problem at its line and column)."""
+    if not path.exists():
+        raise BaselineError([f"{path}: no such baseline; fly with --update-baseline to record one deliberately"])
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise BaselineError([f"{path}: no such baseline; fly with --update-baseline to record one deliberately"]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise BaselineError([f"{path}: cannot read the baseline ({getattr(exc, 'strerror', None) or exc})"]) from None
+        text = read_text(path, "a JSON baseline")
+    except ConfigError as err:
+        raise BaselineError([err.one_line()]) from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -90,23 +119,25 @@ def load_baseline(path: Path) -> dict[str, _Run]:
         raise BaselineError([problem.one_line() for problem in err.problems]) from None
     if document.format != FORMAT:
         raise BaselineError([locate(path, marks, FieldError(("format",), f"{document.format!r} is not {FORMAT!r} (nor a results.json)")).one_line()])
-    return {run.name: run for run in document.runs}
+    return Baseline(path, {run.name: run for run in document.runs}, marks)
 
 
-def check_runs(path: Path, baseline: dict[str, _Run], planned: list[tuple[str, str, int]]) -> None:
+def check_runs(baseline: Baseline, planned: list[tuple[str, str, int]]) -> None:
     """Every planned run ``(name, spacecraft, members)`` has a like baseline run; raises BaselineError."""
-    problems = []
+    problems, index = [], {name: i for i, name in enumerate(baseline.runs)}
     for name, spacecraft, members in planned:
-        run = baseline.get(name)
+        run = baseline.runs.get(name)
         if run is None:
-            problems.append(f"{path}: has no run {name!r} (it has {', '.join(map(repr, baseline)) or 'none'}): "
-                            "a baseline of other scenarios; fly with --update-baseline to record one")
+            problems.append(FieldError(("runs",), f"has no run {name!r} (it has {', '.join(map(repr, baseline.runs)) or 'none'}): "
+                                                  "a baseline of other scenarios; fly with --update-baseline to record one"))
         elif run.spacecraft != spacecraft:
-            problems.append(f"{path}: run {name!r} is of spacecraft {run.spacecraft!r}, this scenario flies {spacecraft!r}")
+            problems.append(FieldError(("runs", index[name], "spacecraft"),
+                                       f"run {name!r} is of spacecraft {run.spacecraft!r}, this scenario flies {spacecraft!r}"))
         elif run.members != members:
-            problems.append(f"{path}: run {name!r} was flown with {run.members} members, this run flies {members}")
+            problems.append(FieldError(("runs", index[name], "members"),
+                                       f"run {name!r} was flown with {run.members} members, this run flies {members}"))
     if problems:
-        raise BaselineError(problems)
+        raise BaselineError([p.one_line() for p in locate(baseline.path, baseline.marks, *problems).problems])
 
 
 def compare(baseline: dict[str, _Run], runs: list, tolerances: Tolerances) -> list[Change]:

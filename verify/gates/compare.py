@@ -58,7 +58,9 @@ def _compare(args, log) -> int:
             if missing:
                 where = "--signals" if name in wanted else str(args.tolerances)
                 problems.append(f"{where}: signal {name!r} is not in {', '.join(map(str, missing))}")
-        if not wanted:
+        if args.signals is not None and not wanted:
+            problems.append(f"--signals {args.signals!r}: names no signal; expected signal names separated by commas (e.g. omega_b,q_bi)")
+        elif not wanted:
             problems.append(f"{args.a}, {args.b}: no signal in common (A has {', '.join(a.channels)}; B has {', '.join(b.channels)})")
     if not problems and args.out is not None:
         try:

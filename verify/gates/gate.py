@@ -63,8 +63,9 @@ class Gate:
         baseline = None
         if args.baseline is not None and not args.update_baseline:
             try:
-                baseline = load_baseline(args.baseline)
-                check_runs(args.baseline, baseline, planned)
+                loaded = load_baseline(args.baseline)
+                check_runs(loaded, planned)
+                baseline = loaded.runs
             except BaselineError as err:
                 problems += err.problems
         outputs = [(args.tap, "--tap")] + ([(args.baseline, "--baseline")] if args.update_baseline else [])
