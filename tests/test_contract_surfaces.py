@@ -143,7 +143,7 @@ def _requirement(rid, **changes):
 def test_a_requirement_construct_that_cannot_hold_is_refused_at_its_entry(scenario_variant, capsys, no_flight, edit, field, message):
     path = scenario_variant("canx45_ato.yaml", edit_requirements=edit)
     lines = _refused(path, capsys)
-    assert any(f"canx45.yaml:" in line and f"{field}: " in line and message in line for line in lines), lines
+    assert any("canx45.yaml:" in line and f"{field}: " in line and message in line for line in lines), lines
 
 
 @pytest.mark.parametrize("edit, field, message", [
