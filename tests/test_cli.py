@@ -11,7 +11,7 @@ import pytest
 from adcs.core.loader import ConfigError
 from adcs.core.signals import Signals
 from tests.conftest import ac16_limit
-from verify.cli import main
+from verify.cli import COMMANDS, main
 
 SLEW = "canx45_slew90.yaml"
 
@@ -189,11 +189,11 @@ def test_help_lists_every_command_and_run_is_the_default(root, capsys):
         main(["--help"])
     assert exc.value.code == 0
     text = capsys.readouterr().out
-    for command in ("run", "falsify", "compare"):
+    for command in ("run", *COMMANDS):
         assert f"\n  {command} " in text, command
     slew = str(root / "scenarios" / "canx45_slew90.yaml")
     assert main(["run", slew]) == main([slew]) == 0
-    for command in ("falsify", "compare"):
+    for command in COMMANDS:
         with pytest.raises(SystemExit) as exc:
             main([command, "--help"])
         assert exc.value.code == 0 and f"adcs-verify {command}" in capsys.readouterr().out

@@ -172,6 +172,19 @@ def fly_scenarios(plan, members: list[Scenario] | None, lo: int, hi: int, seed: 
     return ChunkResult(lo, hi, verdicts, values, signals if keep_signals else None)
 
 
+def fly_batches(plan, scenarios: list[Scenario], *, first: int = 0, noise_of: int | None = None, engine=None) -> ChunkResult:
+    """Fly ``scenarios`` as members first..first+n-1 (their noise keys; ``noise_of``: every one
+    with member noise_of's) in batches of :func:`chunk_size`, in this process or on ``engine``
+    (verify.distributed), merged in order: the way a search flies its own parameter values."""
+    step = chunk_size(plan.scenario, max(1, len(scenarios)))
+    chunks = [(lo, min(len(scenarios), lo + step)) for lo in range(0, len(scenarios), step)]
+    if engine is not None:
+        parts = list(engine.map_scenarios(plan, [(scenarios[lo:hi], first + lo, first + hi) for lo, hi in chunks], noise_of))
+    else:
+        parts = [fly_scenarios(plan, scenarios[lo:hi], first + lo, first + hi, plan.seed, noise_of=noise_of) for lo, hi in chunks]
+    return merge(parts)
+
+
 def crashed(plan, draws, member: int, seed: int, exc: Exception) -> ChunkResult:
     from adcs.core.noise import member_keys
 

@@ -4,6 +4,8 @@ adcs-verify [run] SCENARIO.yaml [MORE.yaml ...] [--out DIR] [--report FILE.html]
 [--workers N | --scheduler ADDRESS] [--format text|markdown]
 [--baseline FILE.json [--update-baseline] [--tolerances FILE.yaml]] [--tap FILE] [--no-cache]
 adcs-verify falsify SCENARIO.yaml --requirement ID [--budget N] [--seed N] [--out DIR] (verify.falsify, docs/robustness.md)
+adcs-verify sensitivity SCENARIO.yaml --requirement ID [--method sobol|morris] --budget N --out DIR [--seed N]
+[--workers N | --scheduler ADDRESS] [--report FILE.html] (verify.sensitivity, docs/robustness.md)
 adcs-verify compare A B [--tolerances FILE.yaml] [--signals NAME,...] [--out DIR] (verify.gates.compare)
 
 Exit codes: 0 every requirement passes; 1 any fail, untested or error, or (--baseline) any
@@ -41,13 +43,16 @@ from verify.report.results import dumps, results_document
 COMMANDS = {
     "falsify": ("verify.falsify", "falsify_main", "search a scenario's dispersions for the smallest margin of one "
                 "requirement and write the minimal counterexample (docs/robustness.md)"),
+    "sensitivity": ("verify.sensitivity", "sensitivity_main", "which dispersed parameters drive one requirement, and how "
+                    "much of it is noise: Sobol or Morris indices (SALib; docs/robustness.md)"),
     "compare": ("verify.gates.compare", "main", "back-to-back equivalence of two recordings: signals.npz, run "
                 "directories or telemetry CSV (docs/ci)"),
 }
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``adcs-verify [run] SCENARIO.yaml ...``, ``adcs-verify falsify ...``, ``adcs-verify compare ...``."""
+    """``adcs-verify [run] SCENARIO.yaml ...``, ``adcs-verify falsify ...``, ``adcs-verify sensitivity ...``,
+    ``adcs-verify compare ...``."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv and argv[0] in COMMANDS:
         module, function, _ = COMMANDS[argv[0]]
@@ -57,11 +62,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def run_parser() -> argparse.ArgumentParser:
     """The options of ``adcs-verify [run]``; its help lists the other commands."""
-    commands = "\n".join(f"  {name:<9} {text}" for name, (_, _, text) in COMMANDS.items())
+    commands = "\n".join(f"  {name:<11} {text}" for name, (_, _, text) in COMMANDS.items())
     parser = argparse.ArgumentParser(
         prog="adcs-verify", usage="adcs-verify [run] SCENARIO.yaml [MORE.yaml ...] [options]\n       adcs-verify COMMAND ...",
         description="Fly ADCS scenarios and verify their requirements (the command 'run', the default).",
-        epilog=f"commands:\n  run       this one (the default)\n{commands}\n'adcs-verify COMMAND --help' gives each one's options.",
+        epilog=f"commands:\n  run         this one (the default)\n{commands}\n'adcs-verify COMMAND --help' gives each one's options.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("scenarios", nargs="+", type=Path, metavar="SCENARIO.yaml")

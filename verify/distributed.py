@@ -8,6 +8,9 @@ the files a scenario names (requirement files, CSVs, TLEs) must be readable at t
 on the workers (a shared file system on a real cluster). A member's results do not depend on
 where it flies (verify.campaign), so the campaign equals its in-process run.
 
+A search's own parameter values (verify.sensitivity) fly the same way, a batch of scenarios
+a task (:meth:`DaskEngine.map_scenarios`).
+
 Fail closed: the scheduler reruns the task of a worker that dies (up to
 ``distributed.scheduler.allowed-failures`` times); a chunk that still fails comes back as
 ``error`` verdicts for its members, with their seeds, and the campaign goes on.
@@ -17,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from verify.campaign import crashed, fly_members, merge
+from verify.campaign import crashed, fly_members, fly_scenarios, merge
 
 CONNECT_TIMEOUT_S = 10.0  # how long an existing scheduler (--scheduler) has to answer
 
@@ -28,6 +31,10 @@ class SchedulerUnreachable(Exception):
 
 def _fly_chunk(plan, lo: int, hi: int):
     return fly_members(plan, plan.draws, lo, hi, plan.seed)
+
+
+def _fly_points(plan, scenarios, lo: int, hi: int, noise_of: int | None):
+    return fly_scenarios(plan, scenarios, lo, hi, plan.seed, noise_of=noise_of)
 
 
 class DaskEngine:
@@ -61,6 +68,21 @@ class DaskEngine:
                 yield future.result()
             except Exception as exc:  # noqa: BLE001 - the task failed for good (workers kept dying): its members are errors
                 yield merge([crashed(plan, plan.draws, k, plan.seed, exc) for k in range(lo, hi)])
+
+    def map_scenarios(self, plan, batches, noise_of: int | None):
+        """ChunkResults of ``batches`` [(scenarios, lo, hi)] flown as members lo..hi-1 (noise keys as
+        verify.campaign.fly_scenarios), in the order they finish: a search's own parameter values."""
+        from distributed import as_completed
+
+        light = self.client.scatter(replace(plan, built=None), broadcast=True)
+        futures = {self.client.submit(_fly_points, light, scenarios, lo, hi, noise_of, pure=False): (lo, hi)
+                   for scenarios, lo, hi in batches}
+        for future in as_completed(futures):
+            lo, hi = futures[future]
+            try:
+                yield future.result()
+            except Exception as exc:  # noqa: BLE001 - the task failed for good: its points are errors
+                yield merge([crashed(plan, None, k, plan.seed, exc) for k in range(lo, hi)])
 
     def worker_pids(self) -> dict[str, int]:
         import os

@@ -57,9 +57,9 @@ from pathlib import Path
 
 import numpy as np
 
-from adcs.core.loader import ConfigError, FieldError, load_yaml, locate
+from adcs.core.loader import ConfigError
 from verify.plan import EXIT_NOT_ALL_PASS, EXIT_PASS, bad_input, guarded, prepare
-from verify.search_space import Coordinate, coordinates, values_of
+from verify.search_space import Coordinate, coordinates, search_problem, values_of
 from verify.verdicts import FAIL, Verdict
 
 EXIT_NONE, EXIT_FOUND = EXIT_PASS, EXIT_NOT_ALL_PASS  # no violation within the budget; a counterexample
@@ -98,7 +98,7 @@ class Evaluator:
 
     def __init__(self, plan, coords: list[Coordinate], requirement_index: int, budget: int, log=None):
         self.plan, self.coords, self.ireq, self.budget = plan, coords, requirement_index, budget
-        self.used, self.batches, self.history = 0, 0, []
+        self.used, self.history = 0, []
         self.log = log or (lambda msg: None)
 
     @property
@@ -110,7 +110,7 @@ class Evaluator:
 
     def __call__(self, points: list[np.ndarray], *, stage: str = "") -> list[Eval]:
         """Evaluate ``points`` (BudgetExhausted if they do not fit in what is left)."""
-        from verify.campaign import chunk_size, fly_scenarios
+        from verify.campaign import fly_batches
 
         points = [np.asarray(p, dtype=float) for p in points]
         out: list[Eval | None] = [None] * len(points)
@@ -123,14 +123,10 @@ class Evaluator:
                 out[k] = Eval(d, None, PENALTY, note=err.problems[0].message)
         if len(scenarios) > self.remaining:
             raise BudgetExhausted
-        step = chunk_size(self.plan.scenario, max(1, len(scenarios)))
-        for s in range(0, len(scenarios), step):
-            part = scenarios[s:s + step]
-            result = fly_scenarios(self.plan, part, 0, len(part), self.plan.seed, noise_of=0)
-            self.used += len(part)
-            self.batches += 1
-            for j, v in enumerate(result.verdicts[self.ireq]):
-                k = where[s + j]
+        if scenarios:
+            result = fly_batches(self.plan, scenarios, noise_of=0)
+            self.used += len(scenarios)
+            for k, v in zip(where, result.verdicts[self.ireq]):
                 out[k] = Eval(points[k], v, objective_of(v))
         self.history += [(stage, e) for e in out]
         return out
@@ -362,18 +358,9 @@ def _falsify(args, argv, log) -> int:
         plan = prepare(args.scenario, args.seed)
     except ConfigError as err:
         return bad_input([problem.one_line() for problem in err.problems])
-    ids = [s.requirement.id for s in plan.selected]
-    if args.requirement not in ids or plan.draws is None or not coordinates(plan.draws.params):
-        _, marks = load_yaml(args.scenario)
-        if args.requirement not in ids:
-            err = FieldError(("requirements",), f"--requirement {args.requirement}: not among the requirements this scenario "
-                                                f"verifies ({', '.join(ids) or 'none'})")
-        elif plan.draws is None:
-            err = FieldError(("dispersions",), "the scenario has no dispersions: falsification searches their space "
-                                               "(add a 'dispersions' list, docs/robustness.md)")
-        else:
-            err = FieldError(("dispersions",), "every dispersion has zero width: there is nothing to search")
-        return bad_input([locate(args.scenario, marks, err).one_line()])
+    problem = search_problem(plan, args.requirement, "falsification searches their space")
+    if problem is not None:
+        return bad_input([problem])
     try:
         check_output_dir(args.out)
     except OutputDirError as err:

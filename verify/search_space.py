@@ -1,6 +1,6 @@
 """The space a dispersion search walks: one coordinate per searched number of a scenario's
 dispersed parameters, its support, and the parameter values at a point (verify.falsify searches
-it; verify.counterexample writes a point of it back as a scenario).
+it, verify.sensitivity samples it; verify.counterexample writes a point of it back as a scenario).
 
 A coordinate is a deviation from nominal in its key's unit (or "%"), within [low, high] of a
 uniform or truncated normal, or mean +- 3 sigma of a normal (adcs.scenario.dispersions).
@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from adcs.core.loader import FieldError, load_yaml, locate
 from adcs.scenario.dispersions import Parameter, leaves, shift
 
 
@@ -84,3 +85,22 @@ def values_of(params: list[Parameter], coords: list[Coordinate], d: np.ndarray) 
     for p in params:
         values |= p.moved(deviations.get(id(p), bounds(p.spec)[0]))
     return values
+
+
+def search_problem(plan, requirement: str, purpose: str) -> str | None:
+    """The problem (one line, at the scenario's line) that leaves a search of ``plan``'s space
+    for ``requirement`` nothing to do, or None: the requirement is not among those the scenario
+    verifies, it has no dispersions (``purpose`` says why they are needed), or all have zero width."""
+    ids = [s.requirement.id for s in plan.selected]
+    if requirement in ids and plan.draws is not None and coordinates(plan.draws.params):
+        return None
+    if requirement not in ids:
+        err = FieldError(("requirements",), f"--requirement {requirement}: not among the requirements this scenario "
+                                            f"verifies ({', '.join(ids) or 'none'})")
+    elif plan.draws is None:
+        err = FieldError(("dispersions",), f"the scenario has no dispersions: {purpose} "
+                                           "(add a 'dispersions' list, docs/robustness.md)")
+    else:
+        err = FieldError(("dispersions",), "every dispersion has zero width: there is nothing to search")
+    _, marks = load_yaml(plan.path)
+    return locate(plan.path, marks, err).one_line()

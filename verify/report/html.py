@@ -287,3 +287,31 @@ def _run(run: dict, figures: dict[str, bytes]) -> str:
     parts.append(_table(["parameter", "value", "line", "assumption", "comment"], _parameter_rows(parameters, flag=True), attrs=' class="parameters"'))
     parts.append("</section>")
     return "\n".join(parts)
+
+
+def sensitivity_block(doc: dict, png: bytes | None) -> str:
+    """A sensitivity analysis (verify.sensitivity): the ranked indices, the share of the variance
+    the dispersions explain, the plot."""
+    sobol = doc["method"] == "sobol"
+    keys = ["S1", "S1_conf", "ST", "ST_conf"] if sobol else ["mu_star", "sigma"]
+    rows = [f"<tr><td><code>{escape(p['parameter'])}</code></td>" + "".join(f'<td class="num">{_num(p[k], ".3f")}</td>' for k in keys)
+            + "</tr>" for p in doc["parameters"]]
+    e = doc["explained_by_dispersions"]
+    share = "the value does not vary" if e is None else f"{100 * e:.1f} % of the value's variance; noise {100 * (1 - e):.1f} %"
+    name = f"sensitivity_{safe_name(doc['requirement'])}.png"
+    return "\n".join([
+        f'<h3 id="sensitivity-{escape(safe_name(doc["requirement"]))}">Sensitivity of {escape(doc["requirement"])} ({escape(doc["method"])})</h3>',
+        f"<p>{doc['samples']} flights (base sample {doc['base_samples']}, seed {doc['seed']}), ranked by "
+        f"{'ST' if sobol else 'mu_star'}. Explained by the dispersions: {escape(share)}.</p>",
+        _table(["parameter"] + keys, rows, attrs=' class="parameters"'),
+        _figure(png, f"{doc['requirement']} sensitivity", f"{doc['requirement']}: the indices and their intervals ({name})."),
+    ])
+
+
+def sensitivity_report(doc: dict, png: bytes | None, *, scenario: str) -> bytes:
+    """A report of one sensitivity analysis: the block of :func:`sensitivity_block` on its own page."""
+    title = f"ADCS sensitivity analysis: {doc['requirement']} on {scenario}"
+    page = ('<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+            f"<title>{escape(title)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n<h1>{escape(title)}</h1>\n"
+            + sensitivity_block(doc, png) + "\n</body>\n</html>\n")
+    return page.encode("utf-8")

@@ -228,6 +228,40 @@ def plot_campaign(batch, path, *, scenario_name: str) -> None:
     plt.close(fig)
 
 
+def plot_sensitivity(doc: dict, unit: str, *, scenario_name: str) -> bytes:
+    """A sensitivity analysis (verify.sensitivity) as PNG bytes: per parameter, ranked top down,
+    Sobol's S1 and ST with their bootstrap 95 % intervals, or Morris' mu_star and sigma (in the
+    requirement's unit); the share the dispersions explain in the title."""
+    import io
+
+    params = doc["parameters"]
+    names = [p["parameter"] for p in params]
+    sobol = doc["method"] == "sobol"
+    bars = ([("S1", "S1_conf", "tab:blue"), ("ST", "ST_conf", "tab:red")] if sobol
+            else [("mu_star", None, "tab:blue"), ("sigma", None, "tab:orange")])
+    fig, ax = plt.subplots(figsize=(8.5, 1.6 + 0.42 * len(params)), layout="constrained")
+    y = np.arange(len(params))
+    for j, (key, conf, colour) in enumerate(bars):
+        v = np.array([np.nan if p[key] is None else p[key] for p in params], dtype=float)
+        err = None if conf is None else np.array([0.0 if p[conf] is None else p[conf] for p in params], dtype=float)
+        ax.barh(y + (j - 0.5) * 0.38, v, height=0.38, xerr=err, color=colour, alpha=0.8, capsize=3,
+                label=key + (" (95 % interval)" if conf else f" [{unit}]"))
+    ax.set_yticks(y, names, fontsize=8)
+    ax.invert_yaxis()
+    ax.axvline(0.0, color="k", lw=0.8)
+    ax.set_xlabel("Sobol index (share of the variance)" if sobol else f"elementary effect [{unit}]")
+    e = doc["explained_by_dispersions"]
+    share = "the value does not vary" if e is None else f"{100 * e:.1f} % of the variance from the dispersions, {100 * (1 - e):.1f} % noise"
+    ax.set_title(f"{scenario_name} - {doc['requirement']}: {doc['method']}, {doc['samples']} flights (base sample "
+                 f"{doc['base_samples']})\n{share}", fontsize=9)
+    ax.legend(fontsize=8, loc="lower right")
+    ax.grid(axis="x", alpha=0.3)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, dpi=110, format="png")
+    plt.close(fig)
+    return buffer.getvalue()
+
+
 def plot_environment(signals: Signals, path: Path, *, scenario_name: str, member: int = 0) -> Path:
     """Disturbance torque magnitudes over the run with eclipses shaded; field, altitude and
     ground track below. Needs the environment channels (a scenario with an orbit)."""
