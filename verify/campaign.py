@@ -213,8 +213,47 @@ def batch_verdicts(plan, result: ChunkResult) -> list[BatchVerdict]:
     return [BatchVerdict(members, criterion_of(sel.requirement)) for members, sel in zip(result.verdicts, plan.selected)]
 
 
-def monte_carlo_summary(batch: BatchVerdict) -> dict:
-    """results.json's ``monte_carlo`` block of one requirement (verify.statistics)."""
+def rank_correlations(batch: BatchVerdict, member_parameters: list[dict]) -> list[dict]:
+    """Each dispersed number's Spearman rank correlation with the requirement's value over the
+    members with one (``scipy.stats.spearmanr``), with its two-sided p-value: [{parameter, rho,
+    p_value}], largest |rho| first. ``member_parameters``: [{"member", "values": {path: value}}]
+    (a vector's elements ``path[i]``); tied paths (one draw, the same values) are listed once,
+    by their first path; rho and p_value are None where either side does not vary."""
+    import warnings
+
+    from scipy.stats import spearmanr
+
+    by_member = {p["member"]: p["values"] for p in member_parameters}
+    members = [v for v in batch.members if v.value is not None and v.member in by_member]
+    if len(members) < 3:
+        return []
+    columns: dict[str, tuple] = {}
+    for path in by_member[members[0].member]:
+        for name, column in _elements(path, [by_member[v.member][path] for v in members]):
+            if column not in columns.values():
+                columns[name] = column
+    y = np.array([v.value for v in members], dtype=float)
+    rows = []
+    for name, column in columns.items():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a constant column: rho is NaN
+            rho, p_value = spearmanr(np.array(column, dtype=float), y)
+        finite = bool(np.isfinite(rho))
+        rows.append({"parameter": name, "rho": float(rho) if finite else None, "p_value": float(p_value) if finite else None})
+    return sorted(rows, key=lambda r: -abs(r["rho"]) if r["rho"] is not None else 1.0)
+
+
+def _elements(path: str, values: list) -> list[tuple[str, tuple]]:
+    """(name, the members' values) of each number of a dispersed path: itself, or ``path[i]...``."""
+    first = values[0]
+    if isinstance(first, (list, tuple)):
+        return [pair for i in range(len(first)) for pair in _elements(f"{path}[{i}]", [v[i] for v in values])]
+    return [(path, tuple(float(v) for v in values))]
+
+
+def monte_carlo_summary(batch: BatchVerdict, member_parameters: list[dict] = ()) -> dict:
+    """results.json's ``monte_carlo`` block of one requirement (verify.statistics), with each
+    dispersed number's rank correlation with the value (:func:`rank_correlations`)."""
     n, k = len(batch.members), batch.n_passed
     lo, hi = clopper_pearson(k, n)
     worst = batch.worst
@@ -226,6 +265,7 @@ def monte_carlo_summary(batch: BatchVerdict) -> dict:
         "percentiles": percentiles, "unit": worst.unit,
         "errors": [{"member": v.member, "note": v.note} for v in batch.members if v.verdict == ERROR],
         "untested": sum(v.verdict == "untested" for v in batch.members),
+        "spearman": rank_correlations(batch, list(member_parameters)),
     }
     if batch.criterion is not None:
         summary["criterion"] = {"probability": batch.criterion[0], "confidence": batch.criterion[1],

@@ -123,14 +123,18 @@ def explained_by_dispersions(fixed: np.ndarray, own: np.ndarray) -> float | None
     return float(np.clip(1.0 - 0.5 * float(np.mean((own - fixed) ** 2)) / total, 0.0, 1.0))
 
 
-def fly_design(plan, scenarios: list, ireq: int, engine=None) -> tuple[list, list]:
-    """The requirement's verdicts of every design point: with member 0's noise, with its own
-    (point k as member k + 1); each a batch of points at a time (verify.campaign.fly_batches)."""
+def design_scenarios(plan, coords: list[Coordinate], x: np.ndarray) -> list:
+    """The scenario of every design point (ConfigError at the dispersion whose value the schema refuses)."""
+    return [plan.draws.with_values(values_of(plan.draws.params, coords, d), "a design point's values") for d in x]
+
+
+def fly_design(plan, scenarios: list, engine=None):
+    """Every requirement's verdicts at every design point (two verify.campaign.ChunkResults):
+    with member 0's noise, and with its own (point k as member k + 1); a batch of points at a
+    time (verify.campaign.fly_batches)."""
     from verify.campaign import fly_batches
 
-    fixed = fly_batches(plan, scenarios, noise_of=0, engine=engine).verdicts[ireq]
-    own = fly_batches(plan, scenarios, first=1, engine=engine).verdicts[ireq]
-    return fixed, own
+    return fly_batches(plan, scenarios, noise_of=0, engine=engine), fly_batches(plan, scenarios, first=1, engine=engine)
 
 
 def sensitivity_document(requirement: str, method: str, seed: int, base: int, parameters: list[dict],
@@ -215,7 +219,7 @@ def _checked(args) -> tuple[object, list, int, np.ndarray, list] | list[str]:
         return [str(err)]
     x = design(args.method, problem_of(coords), base, plan.seed)
     try:
-        scenarios = [plan.draws.with_values(values_of(plan.draws.params, coords, d), "a design point's values") for d in x]
+        scenarios = design_scenarios(plan, coords, x)
     except ConfigError as err:
         return [problem.one_line() for problem in err.problems]
     return plan, coords, base, x, scenarios
@@ -238,7 +242,7 @@ def _sensitivity(args, log) -> int:
         f"{2 * len(scenarios)} flights ...")
     started = time.perf_counter()
     try:
-        fixed, own = fly_design(plan, scenarios, ireq, engine)
+        fixed, own = (result.verdicts[ireq] for result in fly_design(plan, scenarios, engine))
     finally:
         if engine is not None:
             engine.close()

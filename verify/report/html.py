@@ -163,6 +163,8 @@ def _figure(png: bytes | None, alt: str, caption: str) -> str:
 
 #: members listed per requirement of a campaign (its worst)
 MEMBER_ROWS = 10
+#: rank correlations listed per requirement of a campaign (the largest |rho|)
+RANKED = 3
 
 
 def _requirement(run: dict, req: dict, figures: dict[str, bytes]) -> str:
@@ -196,6 +198,11 @@ def _requirement(run: dict, req: dict, figures: dict[str, bytes]) -> str:
             ("worst member", f'{mc["worst_member"]} (margin {_with_unit(mc["worst_margin"], mc["unit"], "+.3g")})'),
             ("percentiles of the value", ", ".join(f"{k} {_with_unit(v, mc['unit'])}" for k, v in pct.items()) or "-"),
         ]
+        ranked = [c for c in mc.get("spearman") or [] if c["rho"] is not None][:RANKED]
+        if ranked:
+            campaign_rows.append(("rank correlation with the value (Spearman rho, p-value)",
+                                  "; ".join(f"{c['parameter']} {c['rho']:+.2f} (p {c['p_value']:.2g})" for c in ranked)
+                                  + " (every dispersed number: results.json)"))
         if mc.get("criterion"):
             c = mc["criterion"]
             campaign_rows.append(("statistical criterion", f'P(pass) >= {c["probability"]:g} at {100 * c["confidence"]:g} % '

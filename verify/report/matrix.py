@@ -66,6 +66,7 @@ def matrix_text(runs: list, *, colour: bool = False) -> str:
             widths = [max(len(r[i]) for r in table) for i in range(len(table[0]))]
             out += ["", f"campaign {run.name}: {run.members} members, seed {run.seed}"]
             out += ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in table]
+            out += [f"  {line}" for line in rank_lines(run)]
     notes = _notes(runs)
     if notes:
         out += ["", "notes:"] + [f"  {n}" for n in notes]
@@ -92,6 +93,26 @@ def campaign_rows(run) -> list[list[str]]:
     return rows
 
 
+#: rank correlations shown per requirement of a campaign (every one: results.json)
+RANKED = 3
+
+
+def rank_lines(run) -> list[str]:
+    """Per requirement of a campaign, the dispersed numbers most rank-correlated with its value
+    (Spearman rho and p-value, verify.campaign.rank_correlations); [] for a run of one member."""
+    from verify.campaign import rank_correlations
+
+    if run.members <= 1:
+        return []
+    lines = []
+    for r in run.results:
+        rows = [c for c in rank_correlations(r, run.member_parameters) if c["rho"] is not None][:RANKED]
+        if rows:
+            lines.append(f"{r.members[0].id} rank correlation (Spearman): "
+                         + ", ".join(f"{c['parameter']} {c['rho']:+.2f} (p {c['p_value']:.2g})" for c in rows))
+    return lines
+
+
 def markdown_matrix(runs: list) -> str:
     """The matrix as a Markdown table (verdicts in bold), each requirement's statement and the
     notes below it."""
@@ -112,6 +133,8 @@ def markdown_matrix(runs: list) -> str:
             out += ["", f"Campaign {esc(run.name)}: {run.members} members, seed {run.seed}:", "",
                     "| " + " | ".join(table[0]) + " |", "|" + "---|" * len(table[0])]
             out += ["| " + " | ".join(esc(c) for c in r) + " |" for r in table[1:]]
+            ranks = rank_lines(run)
+            out += [""] + [f"- {esc(line)}" for line in ranks] if ranks else []
     notes = _notes(runs)
     if notes:
         out += ["", "Notes:", ""] + [f"- {esc(n)}" for n in notes]

@@ -17,8 +17,9 @@ are added, never renamed).
            "cache": {"hit", "stored_utc" (of a hit)} (verify.result_cache)}],
  "baseline": {"file", "tolerances", "summary", "requirements": [...]} (with --baseline: verify.gates.baseline)}
 A campaign's requirement (members > 1) adds "monte_carlo": {"members", "passed", "pass_fraction",
-"ci95": [lo, hi], "worst_member", "worst_margin", "percentiles", "unit", "errors", "untested"
-[, "criterion"]} (verify.campaign.monte_carlo_summary).
+"ci95": [lo, hi], "worst_member", "worst_margin", "percentiles", "unit", "errors", "untested",
+"spearman": [{"parameter", "rho", "p_value"}] [, "criterion"]} (verify.campaign.monte_carlo_summary:
+"spearman" is each dispersed number's rank correlation with the value, largest |rho| first).
 The top-level fields of a requirement are the batch's: its verdict, and the worst member's
 value and margin (verify.verdicts.BatchVerdict).
 """
@@ -43,13 +44,13 @@ def finite_tree(x):
     return _finite(x)
 
 
-def _requirement(result, selected) -> dict:
+def _requirement(result, selected, member_parameters: list) -> dict:
     from verify.campaign import monte_carlo_summary
 
     req = selected.requirement
     d = result.to_dict() | {"rationale": req.rationale.strip(), "source": req.source, "requirement_file": str(selected.file)}
     if len(result.members) > 1:
-        d["monte_carlo"] = monte_carlo_summary(result)
+        d["monte_carlo"] = monte_carlo_summary(result, member_parameters)
     return d
 
 
@@ -67,7 +68,7 @@ def results_document(version: str, runs: list) -> dict:
                 "spacecraft": r.spacecraft,
                 "members": r.members,
                 "description": r.description,
-                "requirements": [_requirement(res, sel) for res, sel in zip(r.results, r.selected)],
+                "requirements": [_requirement(res, sel, r.member_parameters) for res, sel in zip(r.results, r.selected)],
                 "findings": r.findings,
                 "controller_design": r.controller_design,
                 "parameters": r.parameters,
