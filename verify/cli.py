@@ -167,7 +167,11 @@ def _verify(args, log) -> int:
 def _engine(args, plans, log):
     """(the Dask engine a campaign's chunks fly on, or None; problems): connected before anything
     flies, so an unreachable scheduler is bad input within a stated timeout."""
-    if (args.workers is None and args.scheduler is None) or not any(plan.members > 1 for plan in plans):
+    if args.workers is None and args.scheduler is None:
+        return None, []
+    if not any(plan.members > 1 for plan in plans):
+        log("adcs-verify: --workers/--scheduler distribute a campaign's chunks; no scenario flies one (--monte-carlo N > 1): "
+            "flying in this process")
         return None, []
     from verify.distributed import DaskEngine, SchedulerUnreachable
 

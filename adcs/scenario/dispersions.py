@@ -42,7 +42,7 @@ from adcs.core.units import UNITS
 KEY_UNITS = (
     ("_mn_m_s", "mN m s"), ("_n_m_s", "N m s"), ("_mn_m", "mN m"), ("_n_m", "N m"), ("_deg_s", "deg/s"),
     ("_rad_s", "rad/s"), ("_rpm", "rpm"), ("_arcsec", "arcsec"), ("_arcmin", "arcmin"), ("_deg", "deg"),
-    ("_rad", "rad"), ("_ut", "uT"), ("_nt", "nT"), ("_s", "s"),
+    ("_rad", "rad"), ("_ut", "uT"), ("_nt", "nT"), ("_km", "km"), ("_s", "s"), ("_m", "m"),
 )
 
 
