@@ -95,7 +95,8 @@ CASES = {
         "elements: {epoch_utc: 2026-01-01, altitude_km: 150, eccentricity: 0.001, inclination_deg: 98, raan_deg: 0, arg_perigee_deg: 0, mean_anomaly_deg: 0, bstar: 0.01}",
         "environment.orbit.elements", "SGP4 error 6", None),
     "EKF without an attitude sensor": (
-        ORBIT, "    magnetometer: {}\n    sun_sensors: {}\n", "", "flight_software.estimator", "needs an attitude sensor", "estimator:"),
+        ORBIT, "    magnetometer: {believed_misalignment_deg: [0.5, -0.5, 0.5], believed_bias_ut: [1.0, -1.0, 0.5]}\n    sun_sensors: {}\n",
+        "", "flight_software.estimator", "needs an attitude sensor", "estimator:"),
     "cascade naming a sensor not fitted": (
         ORBIT, "    update: cascaded\n", "    update: cascaded\n    cascade_order: [gyro, star_tracker]\n",
         "flight_software.estimator.cascade_order[1]", "'star_tracker' is not fitted", "cascade_order"),

@@ -9,7 +9,9 @@ from adcs.fly.run import load_scenario, record_to_signals, run_scenario
 from adcs.fly.simulation import fly
 
 ORBIT = "canx45_disturbed_orbit.yaml"
-ALL_SENSORS = {"gyro": {}, "magnetometer": {}, "star_tracker": {}, "sun_sensors": {}}
+#: every sensor at its defaults, the magnetometer calibrated (its default mounting errors stated as the belief)
+CALIBRATED_MAGNETOMETER = {"believed_misalignment_deg": [0.5, -0.5, 0.5], "believed_bias_ut": [1.0, -1.0, 0.5]}
+ALL_SENSORS = {"gyro": {}, "magnetometer": CALIBRATED_MAGNETOMETER, "star_tracker": {}, "sun_sensors": {}}
 
 
 def with_sensors(dumping_gain=None, bdot_gain=None, duration_s=None, targets=None, speeds=None):

@@ -146,6 +146,8 @@ class _Shared:
     t_s: np.ndarray
     rows: int  # environment rows precomputed (a streamed run: its first segment's; adcs.fly.segments)
     one: RigidBodyWheels  # the nominal plant, for the designs
+    wheels: list  # the nominal wheels (WheelSpec): the flight software's model of their torque loops
+    q_initial: np.ndarray  # the nominal initial attitude: where the filter's first estimate starts from
     bias_momentum_b: np.ndarray
     timeline: EnvironmentTimeline | None
     env: object
@@ -169,7 +171,8 @@ def _shared(scenario: Scenario) -> _Shared:
     timeline, env, albedo = _shared_environment(scenario, t_s, rows)
     disturbances = (no_disturbances(one.inertia_b) if scenario.environment is None
                     else disturbance_params_from_config(scenario.environment.disturbances, one.inertia_b))
-    return _Shared(timing, t_s, rows, one, (one.rotor_inertia * bias_speed) @ one.wheel_axes_b, timeline, env, albedo, disturbances)
+    return _Shared(timing, t_s, rows, one, craft.wheels, scenario.initial.attitude.as_quaternion(), (one.rotor_inertia * bias_speed) @ one.wheel_axes_b, timeline, env, albedo,
+                   disturbances)
 
 
 def _guidance_inputs(scenario: Scenario):
@@ -190,7 +193,7 @@ def _member_inputs(scenario: Scenario, ctx: _Shared, scenario_dir: Path, keys: n
                                                 fsw.error_quaternion)
     sensors = craft.sensors
     if guidance is None:
-        guidance = target_law_from_config(fsw.target_law, scenario.targets, x0[3:7], n, member_keys=keys,
+        guidance = target_law_from_config(fsw.target_law, scenario.targets, ctx.q_initial, n, member_keys=keys,
                                           duration_s=float(ctx.t_s[-1]), t_s=ctx.t_s[:ctx.rows], r_i_m=env.r_i_m, v_i_m_s=env.v_i_m_s)
     external = external_torque_from_config(scenario.external_torque, n)
     if guidance.firings.times_s.size:  # the thruster firings' jolts join the scheduled torque
@@ -201,7 +204,7 @@ def _member_inputs(scenario: Scenario, ctx: _Shared, scenario_dir: Path, keys: n
         x0=batched(x0, n),
         plant=plant_from_config(craft, n),
         drive=drive_from_config(craft.wheels, n, timing.frame_s / timing.n_sub),
-        estimator=estimator_from_config(fsw, sensors, craft.wheels, one, x0[3:7], n),
+        estimator=estimator_from_config(fsw, sensors, ctx.wheels, one, ctx.q_initial, n),  # beliefs from the nominal, never a member's truth
         targets=guidance.params,
         controller=controller,
         external=external,

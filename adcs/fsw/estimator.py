@@ -142,8 +142,8 @@ class EkfInitialSpec(ConfigModel):
     """The filter's first estimate and its uncertainty."""
 
     attitude_error: RotationSpec | None = Field(
-        None, description="the first estimate is the true initial attitude turned by this rotation (about a body "
-                          "axis); absent: the truth")
+        None, description="the first estimate is the scenario's stated initial attitude (the nominal's: a dispersed "
+                          "member's truth is not known) turned by this rotation (about a body axis); absent: that attitude")
     rate_deg_s: tuple[float, float, float] = Field(
         (0.0, 0.0, 0.0), description="first rate estimate (the flight software does not know the initial rate)")
     attitude_sigma_deg: float = Field(30.0, gt=0)

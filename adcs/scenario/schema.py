@@ -27,9 +27,9 @@ from adcs.fsw.modes import ModeRow
 from adcs.scenario.budget import MAX_SUBSTEPS_PER_FRAME, estimate_run_bytes, human_bytes, memory_budget_bytes
 from adcs.scenario.dispersions import DispersionSpec, parameters
 from adcs.sensors.gyro import GyroConfig
-from adcs.sensors.magnetometer import MagnetometerConfig
+from adcs.sensors.magnetometer import MagnetometerConfig, uncalibrated as magnetometer_uncalibrated
 from adcs.sensors.star_tracker import StarTrackerConfig
-from adcs.sensors.sun_sensors import SunSensorsConfig
+from adcs.sensors.sun_sensors import SunSensorsConfig, uncalibrated as sun_sensors_uncalibrated
 from adcs.stages import configured_stages
 
 Vec3 = tuple[float, float, float]
@@ -137,6 +137,12 @@ class SensorsSpec(Strict):
         """Sensors present and enabled, in adcs.fsw.ekf.SENSOR_NAMES order."""
         return [name for name in ("gyro", "magnetometer", "sun_sensors", "star_tracker")
                 if getattr(self, name) is not None and getattr(getattr(self, name), "enabled", True)]
+
+    def uncalibrated(self) -> dict[str, str]:
+        """{dotted path: why} of every true sensor error the flight software is not told of
+        (no belief stated: it assumes the ideal; the report lists each as an assumption)."""
+        return ({f"spacecraft.sensors.magnetometer.{k}": v for k, v in magnetometer_uncalibrated(self.magnetometer).items()}
+                | {f"spacecraft.sensors.sun_sensors.{k}": v for k, v in sun_sensors_uncalibrated(self.sun_sensors).items()})
 
     def needing_environment(self) -> list[str]:
         """Fitted sensors that read the orbit, the field or the sun."""

@@ -11,8 +11,10 @@ A the misalignment, a small rotation C(theta) of the sensor axes from their nomi
 about +-1 deg, the redundant one to 0.1 deg); D the bias (deviation) in uT; w white noise in
 counts; round() to integer counts (round half up). C_sb is the mounting (body -> nominal sensor
 axes, identity by default). The flight software inverts the model with the calibration it
-BELIEVES (G_bel, A_bel, D_bel; by default the true ones, so the only error left is noise and
-quantisation); the mounting is design geometry and known. SI inside: the field in tesla, gains
+BELIEVES: G_bel, A_bel, D_bel as the scenario states them (``believed_*``, the result of a
+calibration), else the datasheet's ideal: the default gains, no misalignment, no bias. A belief
+is never copied from the truth: a truth error with no stated belief flies uncalibrated (the
+report lists it, :func:`uncalibrated`). The mounting is design geometry and known. SI inside: the field in tesla, gains
 in counts per tesla. No saturation is modelled (the 20-45 uT orbit field sits far inside the
 range of such sensors).
 
@@ -91,11 +93,12 @@ class MagnetometerConfig(ConfigModel):
         default=(1.0, 1.0, 1.0),
         description="White noise std per axis before rounding. ASSUMPTION: one count (0.05-0.1 uT).")
     believed_gain_counts_per_ut: Vector3 | None = Field(
-        default=None, description="Gains the flight software uses; null: the true gains (perfect calibration).")
+        default=None, description="Gains the flight software uses (a calibration's result); null: the datasheet's, "
+                                  "the default gain_counts_per_ut.")
     believed_misalignment_deg: Vector3 | None = Field(
-        default=None, description="Misalignment the flight software uses; null: the true one.")
+        default=None, description="Misalignment the flight software uses; null: none (the ideal mounting).")
     believed_bias_ut: Vector3 | None = Field(
-        default=None, description="Bias the flight software uses; null: the true one.")
+        default=None, description="Bias the flight software uses; null: none.")
     availability_period_s: float = Field(
         default=10.0, gt=0.0,
         description="Period of the radio-quiet read window. ASSUMPTION: 10 s (the reference says only that the "
@@ -122,6 +125,22 @@ class MagnetometerConfig(ConfigModel):
     @classmethod
     def _misalignment(cls, v, info):
         return _small(v, info.field_name)
+
+
+#: what the flight software believes of each calibrated quantity when the scenario states nothing:
+#: the datasheet gains (the schema's default), no misalignment, no bias
+IDEAL = {"gain_counts_per_ut": MagnetometerConfig.model_fields["gain_counts_per_ut"].default,
+         "misalignment_deg": (0.0, 0.0, 0.0), "bias_ut": (0.0, 0.0, 0.0)}
+
+
+def uncalibrated(cfg: MagnetometerConfig | None) -> dict[str, str]:
+    """{key: why} of the true errors the flight software does not know of: each calibrated quantity
+    whose truth differs from the ideal while no belief is stated (an assumption the report lists)."""
+    if cfg is None or not cfg.enabled:
+        return {}
+    return {name: f"flies uncalibrated: no believed_{name} is stated, so the flight software assumes {list(ideal)}"
+            for name, ideal in IDEAL.items()
+            if getattr(cfg, f"believed_{name}") is None and tuple(getattr(cfg, name)) != tuple(ideal)}
 
 
 def misalignment_matrix(misalignment_deg) -> np.ndarray:
@@ -160,10 +179,9 @@ def magnetometer_from_config(cfg: MagnetometerConfig | None, n_members: int) -> 
         cfg = MagnetometerConfig(enabled=False)
     c_sb = quat_to_matrix(np.asarray(cfg.mounting_q_sb) / np.linalg.norm(cfg.mounting_q_sb))
     gain = np.asarray(cfg.gain_counts_per_ut) / TESLA_PER_UT
-    truth_if_none = lambda believed, true: true if believed is None else believed  # noqa: E731
-    believed_gain = truth_if_none(cfg.believed_gain_counts_per_ut, cfg.gain_counts_per_ut)
-    believed_misalignment = truth_if_none(cfg.believed_misalignment_deg, cfg.misalignment_deg)
-    believed_bias = truth_if_none(cfg.believed_bias_ut, cfg.bias_ut)
+    believed_gain, believed_misalignment, believed_bias = (
+        stated if stated is not None else ideal for stated, ideal in zip(
+            (cfg.believed_gain_counts_per_ut, cfg.believed_misalignment_deg, cfg.believed_bias_ut), IDEAL.values()))
     return MagnetometerParams(
         enabled=batched(1.0 if cfg.enabled else 0.0, n_members),
         c_sb=batched(c_sb, n_members),

@@ -28,14 +28,18 @@ the origin, C = O - P = h [s_x, s_y] / s_z, so that
     s_s = [C_x, C_y, h] / |[C_x, C_y, h]|         (the true direction when C is exact)
 
 The spot is located to a pixel: P_q = (floor(P / p + n/2) + 1/2 - n/2) p per axis (pixel centres),
-with centroid noise sigma_px w (pixels) added before that, and C = O - P_q. The output is
+with centroid noise sigma_px w (pixels) added before that. The flight software turns the pixel
+into a direction with the geometry it BELIEVES (h_bel, p_bel, O_bel: stated ``believed_*``, else
+the datasheet's, the schema defaults): C = O_bel - (floor(...) + 1/2 - n/2) p_bel and
+s_s = [C_x, C_y, h_bel] / |...|. The output is
 s_b = C_sb^T s_s. Valid only if s_z >= cos(fov half-angle), the spot lands on the detector
 (0 <= floor(P / p + n/2) < n per axis) and nu >= min_sunlit_fraction; an invalid output is zero.
 Resolution near boresight: atan(p / h) per pixel (0.37 deg for 6.5 um / 1.0 mm; reference:
 0.3-0.4 deg); error at most half a pixel per axis, 0.19 deg per axis, 0.26 deg in all.
 The FSS ignores albedo: no ground patch lifts its response by one bit (reference), so a face
-that sees only albedo reads as no sun. The flight software is taken to know h and O exactly
-(perfect calibration); the sun is the geocentric direction (parallax < 0.003 deg in LEO).
+that sees only albedo reads as no sun. A truth that differs from the belief flies uncalibrated
+(the report lists it, :func:`uncalibrated`); the sun is the geocentric direction (parallax < 0.003
+deg in LEO).
 
 Field of view: the detector's half-width n p / 2 = 0.832 mm at h = 1.0 mm gives 39.8 deg per
 axis (49.6 deg across the corners), inside the 60 deg half-angle limit. NOTE: the reference's
@@ -102,11 +106,17 @@ class FineSunSensorConfig(ConfigModel):
     origin_offset_px: tuple[float, float] = Field(
         default=(0.0, 0.0), description="Point below the pinhole relative to the detector centre (sensor x, y), "
         "pixels. ASSUMPTION: 0 (reference: nominally pixel (128, 128), in practice offset and found by "
-        "calibration; the flight software is taken to know it exactly).")
+        "calibration).")
     fov_half_angle_deg: float = Field(
         default=60.0, gt=0.0, lt=90.0, description="Largest sun angle off boresight the housing passes. "
         "ASSUMPTION: 60 deg (not given; calibration sweeps covered +-45 deg, reference); with the default "
         "detector the detector edge (39.8 deg per axis) limits first.")
+    believed_gap_mm: float | None = Field(
+        default=None, gt=0.0, description="Gap the flight software uses (a calibration's result); null: the datasheet's 1.0 mm.")
+    believed_pixel_pitch_um: float | None = Field(
+        default=None, gt=0.0, description="Pixel pitch the flight software uses; null: the datasheet's (the default pitch).")
+    believed_origin_offset_px: tuple[float, float] | None = Field(
+        default=None, description="Origin the flight software uses (sensor x, y, pixels from the centre); null: the centre.")
     centroid_noise_px: float = Field(
         default=0.0, ge=0.0, description="Standard deviation of the spot centroid per axis, pixels, before "
         "quantisation. ASSUMPTION: 0 (the reference gives the quantisation, not a noise).")
@@ -170,6 +180,9 @@ class SunSensorParams(NamedTuple):
     gap_m: np.ndarray  # (N, 6) pinhole gap h
     pixel_pitch_m: np.ndarray  # (N, 6)
     origin_m: np.ndarray  # (N, 6, 2) point below the pinhole from the detector centre
+    believed_gap_m: np.ndarray  # (N, 6) the flight software's h
+    believed_pixel_pitch_m: np.ndarray  # (N, 6) its p
+    believed_origin_m: np.ndarray  # (N, 6, 2) its O
     n_pixels: int  # per axis
     cos_fov: float  # cos of the FSS half-angle limit
     min_sunlit_fraction: float
@@ -178,11 +191,26 @@ class SunSensorParams(NamedTuple):
     css_noise_counts: float
 
 
+#: the fine sensor's geometry the flight software believes when the scenario states none: the datasheet's
+IDEAL = {name: FineSunSensorConfig.model_fields[name].default for name in ("gap_mm", "pixel_pitch_um", "origin_offset_px")}
+
+
+def uncalibrated(cfg: SunSensorsConfig | None) -> dict[str, str]:
+    """{key under ``fine``: why} of the fine sensor's true geometry the flight software does not
+    know (an assumption the report lists)."""
+    if cfg is None:
+        return {}
+    return {f"fine.{name}": f"flies uncalibrated: no believed_{name} is stated, so the flight software assumes {ideal}"
+            for name, ideal in IDEAL.items() if getattr(cfg.fine, f"believed_{name}") is None and getattr(cfg.fine, name) != ideal}
+
+
 def sun_sensors_from_config(cfg: SunSensorsConfig | None, n_members: int) -> SunSensorParams:
     """Batched parameters; ``cfg`` None: no sun sensors (enabled False, arrays of the default's shapes)."""
     c = cfg if cfg is not None else SunSensorsConfig()
     fine, coarse = c.fine, c.coarse
     ones = np.ones(N_FACES)
+    belief = {name: ideal if getattr(fine, f"believed_{name}") is None else getattr(fine, f"believed_{name}")
+              for name, ideal in IDEAL.items()}
     return SunSensorParams(
         enabled=cfg is not None,
         normals_b=batched(FACE_SENSOR_AXES_B[:, 2, :], n_members),
@@ -191,6 +219,10 @@ def sun_sensors_from_config(cfg: SunSensorsConfig | None, n_members: int) -> Sun
         pixel_pitch_m=batched(fine.pixel_pitch_um * 1e-6 * ones, n_members),
         origin_m=batched(np.tile(np.array(fine.origin_offset_px) * fine.pixel_pitch_um * 1e-6, (N_FACES, 1)),
                          n_members),
+        believed_gap_m=batched(belief["gap_mm"] * 1e-3 * ones, n_members),
+        believed_pixel_pitch_m=batched(belief["pixel_pitch_um"] * 1e-6 * ones, n_members),
+        believed_origin_m=batched(np.tile(np.array(belief["origin_offset_px"]) * belief["pixel_pitch_um"] * 1e-6,
+                                          (N_FACES, 1)), n_members),
         n_pixels=int(fine.pixels_per_axis),
         cos_fov=math.cos(fine.fov_half_angle_deg * DEG),
         min_sunlit_fraction=float(fine.min_sunlit_fraction),
@@ -257,8 +289,10 @@ def fss_measure(params, b, f, s0, s1, s2, noise_x_px, noise_y_px):
     iy = math.floor((oy - h * sy / sz) / p + noise_y_px + half)
     if ix < 0 or iy < 0 or ix >= params.n_pixels or iy >= params.n_pixels:
         return 0.0, 0.0, 0.0, 0.0
-    cx = ox - (ix + 0.5 - half) * p  # centroid, spot -> origin
-    cy = oy - (iy + 0.5 - half) * p
+    h = params.believed_gap_m[b, f]  # the flight software's geometry from here on
+    p = params.believed_pixel_pitch_m[b, f]
+    cx = params.believed_origin_m[b, f, 0] - (ix + 0.5 - half) * p  # centroid, spot -> origin
+    cy = params.believed_origin_m[b, f, 1] - (iy + 0.5 - half) * p
     inv = 1.0 / math.sqrt(cx * cx + cy * cy + h * h)
     cx *= inv
     cy *= inv

@@ -43,7 +43,10 @@ spacecraft:
   # no gyros. The EKF below reads them; the dumping law reads the magnetometer and the
   # wheel tachometers.
   sensors:
-    magnetometer: {}
+    # The magnetometer calibration the flight software uses (believed_*; adcs/sensors/magnetometer.py).
+    # ASSUMPTION: the calibration recovered the default mounting errors (0.5 deg per axis, ~1 uT bias)
+    # exactly; the source's three-point method is good to about +-1 deg (reference section 4).
+    magnetometer: {believed_misalignment_deg: [0.5, -0.5, 0.5], believed_bias_ut: [1.0, -1.0, 0.5]}
     sun_sensors: {}
     star_tracker: {}
   # ASSUMPTION: 0.2 A m^2 per axis, typical of nanosatellite torque rods and coils; the

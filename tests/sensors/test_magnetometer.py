@@ -15,6 +15,7 @@ from adcs.sensors.magnetometer import (
     magnetometer_from_config,
     magnetometer_measure_into,
     misalignment_matrix,
+    uncalibrated,
 )
 
 UT = 1e-6  # tesla per uT
@@ -80,7 +81,8 @@ def test_counts_follow_the_reading_model():
 
 def test_noise_off_calibration_round_trips_within_half_a_count_per_gain():
     for misalignment in [(0.0, 0.0, 0.0), (0.5, -0.5, 0.5)]:
-        cfg = MagnetometerConfig(**QUIET, mounting_q_sb=_mount_q(), misalignment_deg=misalignment)
+        cfg = MagnetometerConfig(**QUIET, mounting_q_sb=_mount_q(), misalignment_deg=misalignment,
+                                 believed_misalignment_deg=misalignment, believed_bias_ut=(1.0, -1.0, 0.5))  # calibrated
         rot, field = _orbit_like(2000, 2)
         rec = _fly(cfg, member_keys(0, [0]), np.arange(2000.0), rot.as_quat(), field)
         half = 0.5 / np.array(cfg.gain_counts_per_ut) * UT  # half a count per axis, tesla
@@ -94,7 +96,8 @@ def test_noise_off_calibration_round_trips_within_half_a_count_per_gain():
 def test_believed_bias_offset_appears_in_the_field():
     """A believed bias 1 uT above the truth on sensor x reads 1 uT low along that axis."""
     true_bias = (1.0, -1.0, 0.5)
-    cfg = MagnetometerConfig(**QUIET, mounting_q_sb=_mount_q(), bias_ut=true_bias, believed_bias_ut=(2.0, -1.0, 0.5))
+    cfg = MagnetometerConfig(**QUIET, mounting_q_sb=_mount_q(), bias_ut=true_bias, believed_bias_ut=(2.0, -1.0, 0.5),
+                             believed_misalignment_deg=(0.5, -0.5, 0.5))  # the true (default) misalignment, calibrated
     rot, field = _orbit_like(500, 3)
     rec = _fly(cfg, member_keys(0, [0]), np.arange(500.0), rot.as_quat(), field)
     err_b = rec.b_b_meas[0] - rec.b_b_true[0]
@@ -105,7 +108,8 @@ def test_believed_bias_offset_appears_in_the_field():
 
 
 def test_believed_gain_error_scales_the_field():
-    cfg = MagnetometerConfig(**QUIET, misalignment_deg=(0, 0, 0), believed_gain_counts_per_ut=(20.4, 20.0, 10.0))
+    cfg = MagnetometerConfig(**QUIET, misalignment_deg=(0, 0, 0), believed_gain_counts_per_ut=(20.4, 20.0, 10.0),
+                             believed_bias_ut=(1.0, -1.0, 0.5))  # the true (default) bias, calibrated
     rot, field = _orbit_like(300, 4)
     rec = _fly(cfg, member_keys(0, [0]), np.arange(300.0), rot.as_quat(), field)
     d = np.array(cfg.bias_ut) * UT
@@ -118,7 +122,8 @@ def test_uncalibrated_misalignment_rotates_the_field():
     """Believed A = 1 while the truth is rotated by theta: a field normal to theta turns by |theta|."""
     theta = np.array([0.5, -0.5, 0.5])
     cfg = MagnetometerConfig(**QUIET, misalignment_deg=tuple(theta), believed_misalignment_deg=(0, 0, 0),
-                             bias_ut=(0, 0, 0), gain_counts_per_ut=(2000.0, 2000.0, 1000.0))
+                             bias_ut=(0, 0, 0), gain_counts_per_ut=(2000.0, 2000.0, 1000.0),
+                             believed_gain_counts_per_ut=(2000.0, 2000.0, 1000.0))
     rng = np.random.default_rng(5)
     v = np.cross(theta, rng.normal(size=(200, 3)))
     field = v / np.linalg.norm(v, axis=1)[:, None] * 40 * UT
@@ -177,13 +182,28 @@ def test_draws_are_reproducible_per_member_and_differ_between_members():
         assert np.mean(a.mag_counts[m] != a.mag_counts[0]) > 0.5
 
 
-def test_believed_calibration_defaults_to_the_truth():
-    p = magnetometer_from_config(MagnetometerConfig(), 2)
-    np.testing.assert_array_equal(p.believed_gain_counts_per_t, p.gain_counts_per_t)
-    np.testing.assert_array_equal(p.believed_bias_t, p.bias_t)
-    np.testing.assert_allclose(p.believed_misalignment_inv @ p.misalignment, np.broadcast_to(np.eye(3), (2, 3, 3)),
-                               atol=1e-15)
-    np.testing.assert_allclose(p.gain_counts_per_t, [[20e6, 20e6, 10e6]] * 2, rtol=1e-15)
+def test_an_unstated_calibration_is_the_ideal_never_the_truth():
+    """With no believed_* the flight software inverts the datasheet model (G_0, A = I, D = 0),
+    whatever the truth: its tables do not move with the true errors, and the report lists them."""
+    true = MagnetometerConfig(misalignment_deg=(2.0, -1.0, 0.5), bias_ut=(3.0, 0.0, -1.0), gain_counts_per_ut=(21.0, 19.0, 10.5))
+    p = magnetometer_from_config(true, 2)
+    np.testing.assert_allclose(p.believed_gain_counts_per_t, [[20e6, 20e6, 10e6]] * 2, rtol=1e-15)
+    np.testing.assert_array_equal(p.believed_bias_t, np.zeros((2, 3)))
+    np.testing.assert_array_equal(p.believed_misalignment_inv, np.broadcast_to(np.eye(3), (2, 3, 3)))
+    assert sorted(uncalibrated(true)) == ["bias_ut", "gain_counts_per_ut", "misalignment_deg"]
+    stated = true.model_copy(update={"believed_bias_ut": (3.0, 0.0, -1.0)})
+    assert sorted(uncalibrated(stated)) == ["gain_counts_per_ut", "misalignment_deg"]
+
+
+def test_an_uncalibrated_bias_reads_as_that_bias():
+    """Noise off, no misalignment, a true bias D and no stated belief: b_meas - b_true = D (to a count)."""
+    bias = (3.0, -2.0, 1.0)
+    cfg = MagnetometerConfig(**QUIET, misalignment_deg=(0, 0, 0), bias_ut=bias)
+    rot, field = _orbit_like(500, 3)
+    rec = _fly(cfg, member_keys(0, [0]), np.arange(500.0), rot.as_quat(), field)
+    err = rec.b_b_meas[0] - rec.b_b_true[0]
+    half = 0.5 / np.array(cfg.gain_counts_per_ut) * UT
+    assert np.all(np.abs(err - np.array(bias) * UT) <= half * (1 + 1e-9))
 
 
 def test_no_magnetometer_gives_no_reading():

@@ -73,7 +73,7 @@ def test_config_defaults_and_assumptions_are_stated():
     reference = {"pixels_per_axis", "enabled"}
     for model in (ss.FineSunSensorConfig, ss.CoarseSunSensorConfig, ss.AlbedoConfig):
         for name, info in model.model_fields.items():
-            if name not in reference:
+            if name not in reference and not name.startswith("believed_"):  # a belief's default is the datasheet's value
                 assert "ASSUMPTION" in (info.description or ""), f"{model.__name__}.{name}"
     with pytest.raises(pydantic.ValidationError):
         ss.SunSensorsConfig(fine={"gap_m": 1.0})  # unknown key
@@ -125,7 +125,8 @@ def test_fss_noise_free_within_half_a_pixel(face):
 
 def test_fss_without_quantisation_returns_the_true_vector():
     """A vanishing pixel (1e-6 um, 2^40 pixels) leaves only the pinhole geometry: sign convention check."""
-    p = _params(fine={"pixel_pitch_um": 1e-6, "pixels_per_axis": 2**40, "origin_offset_px": (3.0e5, -7.0e5)})
+    geometry = {"pixel_pitch_um": 1e-6, "origin_offset_px": (3.0e5, -7.0e5)}  # calibrated: believed as true
+    p = _params(fine=geometry | {"pixels_per_axis": 2**40} | {f"believed_{k}": v for k, v in geometry.items()})
     s_b = _in_view_directions(2, 200, 0.8, np.random.default_rng(11))
     rec = _measure(p, IDENTITY, s_b)
     assert np.all(rec.sun_meas_valid[0] == 1.0)
@@ -300,3 +301,22 @@ def test_noise_is_a_function_of_key_and_frame():
     # the centroid noise moves the FSS output by more than the quantisation alone
     err = _angle_deg(a.sun_b_meas[0], s_b / np.linalg.norm(s_b, axis=1, keepdims=True))
     assert err.max() > 0.3 and len(np.unique(np.round(a.sun_b_meas[0, :, 0], 12))) > 3
+
+
+def test_the_flight_softwares_geometry_is_its_belief_not_the_truth():
+    """A true origin offset of 3 pixels with no stated belief: the flight software reads the spot
+    from the detector centre, so a sun on boresight is read 3 to 3.5 pixels off (atan(n p / h));
+    stated, it reads to within the half-pixel quantisation."""
+    fine = {"origin_offset_px": (3.0, 0.0)}
+    off = ss.sun_sensors_from_config(ss.SunSensorsConfig(fine=fine), 1)
+    calibrated = ss.sun_sensors_from_config(ss.SunSensorsConfig(fine=fine | {"believed_origin_offset_px": (3.0, 0.0)}), 1)
+    axes = ss.FACE_SENSOR_AXES_B[0]
+    for params, expected_px in ((off, np.hypot(3.5, 0.5)), (calibrated, np.hypot(0.5, 0.5))):  # the spot read at a pixel centre
+        valid, *s_b = ss.fss_measure(params, 0, 0, *axes[2], 0.0, 0.0)
+        angle = np.arccos(np.clip(np.dot(s_b, axes[2]), -1, 1))
+        p, h = params.pixel_pitch_m[0, 0], params.gap_m[0, 0]
+        assert valid == 1.0 and angle <= np.arctan(expected_px * p / h) * (1 + 1e-9) + 1e-12
+        if params is off:
+            assert angle > np.arctan(2.5 * p / h)
+    assert list(ss.uncalibrated(ss.SunSensorsConfig(fine=fine))) == ["fine.origin_offset_px"]
+    assert ss.uncalibrated(ss.SunSensorsConfig(fine=fine | {"believed_origin_offset_px": (3.0, 0.0)})) == {}

@@ -7,7 +7,9 @@ default the file does not write. A key a merge (``<<: *anchor``) inherits has th
 and so its comment: an inherited value carries the anchor's assumption. ``comment`` is the text
 after ``#`` on that line or, when there is none, the contiguous full-line comments directly
 above it; the file's header (a comment block starting on line 1) belongs to no key.
-``assumption``: that comment contains ``ASSUMPTION``.
+``assumption``: that comment contains ``ASSUMPTION``. A true sensor error the flight software
+is not told of (no ``believed_*`` stated: adcs.scenario.schema.SensorsSpec.uncalibrated) is an
+assumption too, its comment saying what the flight software assumes instead.
 """
 
 from __future__ import annotations
@@ -24,12 +26,16 @@ def effective_parameters(scenario_model, scenario_path: Path) -> list[dict]:
     """[{"path", "value", "assumption", "comment", "line"}] for every leaf, in schema order."""
     _, marks = load_yaml(scenario_path)
     lines = Path(scenario_path).read_text(encoding="utf-8-sig").splitlines()
+    uncalibrated = scenario_model.spacecraft.sensors.uncalibrated()
     rows = []
     for key, value in _leaves(scenario_model.model_dump(mode="json"), ()):
         pos = marks.keys.get(key)
         line = pos[0] if pos else None
+        path = dotted_path(key) or ""
         comment = _comment(lines, line) if line else ""
-        rows.append({"path": dotted_path(key) or "", "value": value, "assumption": MARKER in comment, "comment": comment, "line": line})
+        if path in uncalibrated:  # a true error the flight software is not told of
+            comment = " ".join(filter(None, [f"{MARKER}: {uncalibrated[path]}.", comment]))
+        rows.append({"path": path, "value": value, "assumption": MARKER in comment, "comment": comment, "line": line})
     return rows
 
 
