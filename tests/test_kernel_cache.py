@@ -78,3 +78,58 @@ def test_old_fingerprint_directories_are_pruned_but_recent_ones_kept(tmp_path):
     assert KEEP_OTHER == 2 and IN_USE_S == 3600
     assert sorted(p.name for p in removed) == ["b", "c", "d"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "current", "e"]
+
+
+# --- a pinned cache directory never runs stale code (issue 25) --------------------------------
+
+GG_LINE = "k = 3.0 * MU_EARTH_M3_S2 / (r * r * r)"  # adcs/environment/disturbances.py, tau_gg's factor
+
+FLY_GRAVITY_GRADIENT = """
+import sys, yaml
+from pathlib import Path
+import adcs
+assert Path(adcs.__file__).resolve().is_relative_to(Path.cwd().resolve()), adcs.__file__
+from adcs.fly.run import load_scenario, run_scenario
+data = yaml.safe_load(Path("scenarios/canx45_disturbed_orbit.yaml").read_text())
+data["spacecraft"].pop("sensors"); data["spacecraft"].pop("magnetorquers")
+data["flight_software"] = {"control_period_s": 1.0, "estimator": "truth", "controller": {"type": "open_loop", "wheel_torque_commands": [{"time_s": 0.0, "wheel_torque_mn_m": [0.0, 0.0, 0.0]}]}}
+data["initial"]["attitude"] = {"axis": [1, 1, 0], "angle_deg": 30}
+for name in ("aero", "srp", "magnetic"):
+    data["environment"]["disturbances"][name] = {"enabled": False}
+data["simulation"]["duration_s"] = 5.0
+data["requirements"] = []
+path = Path("gg.yaml"); path.write_text(yaml.safe_dump(data))
+_, signals = run_scenario(load_scenario(path), path)
+print(repr(float(signals["torque_gravity_gradient_b"][0, 0, 0])))
+"""
+
+
+def fly_copy(copy: Path, cache_env: dict) -> float:
+    """The recorded gravity-gradient torque (x, frame 0) from a fresh process importing ``copy``."""
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
+    env |= cache_env | {"PYTHONPATH": str(copy)}
+    done = subprocess.run([sys.executable, "-c", FLY_GRAVITY_GRADIENT], cwd=copy, capture_output=True, text=True,
+                          env=env, timeout=900)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return float(done.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("variable", ["NUMBA_CACHE_DIR", "XDG_CACHE_HOME"])
+def test_an_edit_to_an_inlined_module_reaches_the_next_flight_with_the_cache_pinned(tmp_path, variable):
+    """tau_gg = 3 mu / r^3 o_b x (I o_b): doubling its factor 3 -> 6 in a copy of the package
+    doubles the recorded torque in the next fresh process on the same pinned cache directory
+    (the kernel in adcs/fly/simulation.py inlines it; numba alone would load the old kernel)."""
+    import shutil
+
+    copy = tmp_path / "copy"
+    for part in ("adcs", "scenarios", "requirements"):
+        shutil.copytree(ROOT / part, copy / part, ignore=shutil.ignore_patterns("__pycache__"))
+    cache_env = {variable: str(tmp_path / "pinned")}
+    before = fly_copy(copy, cache_env)
+    source = copy / "adcs" / "environment" / "disturbances.py"
+    assert source.read_text().count(GG_LINE) == 1
+    source.write_text(source.read_text().replace(GG_LINE, GG_LINE.replace("3.0 *", "6.0 *")))
+    after = fly_copy(copy, cache_env)
+    assert before != 0.0 and after == pytest.approx(2.0 * before, rel=1e-12), (before, after)
+    assert len([p for p in (tmp_path / "pinned").rglob("*") if p.is_dir() and len(p.name) == 16]) == 2

@@ -5,7 +5,13 @@ changes; a kernel in adcs/fly/simulation.py that inlines a model from adcs/dynam
 loaded stale after an edit (or an upgrade) that touched only adcs/dynamics.py (seen: an edit
 to the RK4 step was silently ignored). Keying the cache directory by a hash of every module
 of the package makes any source change start from a clean cache. Must run before any
-``@njit(cache=True)`` decorator in the package executes; an explicit NUMBA_CACHE_DIR wins.
+``@njit(cache=True)`` decorator in the package executes.
+
+Where: ``$NUMBA_CACHE_DIR/adcs-verify/<fingerprint>/`` when NUMBA_CACHE_DIR is given, else
+``$XDG_CACHE_HOME/adcs-verify/numba/<fingerprint>/`` (``~/.cache`` without XDG_CACHE_HOME). A
+pinned NUMBA_CACHE_DIR chooses the place, never the key: used as the cache directory itself,
+it loaded the stale kernel after an edit to a module the kernel inlines (issue 25). The
+``adcs-verify`` level keeps the pruning below away from whatever else shares that directory.
 
 Results derived from the sources besides the kernels (the controller designs,
 adcs.fsw.design.cached_design) live in subdirectories of the same directory
@@ -46,12 +52,19 @@ def tree_fingerprint(root: Path) -> str:
     return digest.hexdigest()[:16]
 
 
+def cache_base() -> Path:
+    """The directory holding one fingerprint directory per source version (module docstring)."""
+    pinned = os.environ.get("NUMBA_CACHE_DIR")
+    if pinned:
+        return Path(pinned) / "adcs-verify"
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "adcs-verify" / "numba"
+
+
 def configure_numba_cache() -> None:
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return
+    """Point numba at this source version's fingerprint directory, mark it used, prune others."""
     import numba.core.config as numba_config
 
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "adcs-verify" / "numba"
+    base = cache_base()
     current = base / source_fingerprint()
     try:
         current.mkdir(parents=True, exist_ok=True)
@@ -64,9 +77,9 @@ def configure_numba_cache() -> None:
 
 def derived_cache_dir(name: str) -> Path | None:
     """The subdirectory ``name`` of the kernel cache directory, for other results derived from
-    this checkout's sources (None if numba has no cache directory). With an explicit
-    NUMBA_CACHE_DIR the directory is not keyed by the sources: such results must key themselves
-    by source_fingerprint() (adcs.fsw.design.design_key does)."""
+    this checkout's sources (None if numba has no cache directory). The directory is keyed by
+    the sources (configure_numba_cache, also under a pinned NUMBA_CACHE_DIR); results stored
+    there key themselves by source_fingerprint() as well (the key of adcs.core.derived_cache)."""
     import numba.core.config as numba_config
 
     return Path(numba_config.CACHE_DIR) / name if numba_config.CACHE_DIR else None
