@@ -19,6 +19,36 @@ def slower_design(s):
     s["flight_software"]["controller"]["settling_time_s"] = 31.7
 
 
+def thruster_settling_time_s(tmp_path: Path, design_settling_s: float) -> float:
+    """AC.16's value computed here from the flown signals, not read from the tool's verdict: the
+    2 % settling time of pointing_error_thruster after the 90 deg slew commanded at 10 s (the
+    first sample from which |error| <= 0.02 x 90 deg holds to the end of the 150 s window),
+    minus 10 s."""
+    import numpy as np
+    import yaml
+
+    from adcs.fly.run import load_scenario, run_scenario
+
+    data = yaml.safe_load((ROOT / "scenarios" / SLEW).read_text())
+    data["flight_software"]["controller"]["settling_time_s"] = design_settling_s
+    data["requirements"] = []
+    path = tmp_path / f"slew_{design_settling_s}.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    _, signals = run_scenario(load_scenario(path), path)
+    t, error_deg = signals.t_s, np.rad2deg(signals["pointing_error_thruster"][0])
+    window = (t >= 10.0) & (t <= 160.0)
+    outside = np.nonzero(window & (error_deg > 0.02 * 90.0))[0]
+    return float(t[outside[-1] + 1] - 10.0)
+
+
+@pytest.fixture(scope="module")
+def settling(tmp_path_factory):
+    """AC.16's value for the bundled 30 s design and for slower_design's 31.7 s (the gate's
+    inputs: baseline 31 s, regressed 36 s when last measured)."""
+    tmp = tmp_path_factory.mktemp("settling")
+    return {"nominal": thruster_settling_time_s(tmp, 30.0), "slower": thruster_settling_time_s(tmp, 31.7)}
+
+
 @pytest.fixture(scope="module")
 def baseline(tmp_path_factory):
     path = tmp_path_factory.mktemp("baseline") / "baseline.json"
@@ -36,12 +66,18 @@ def no_flight(monkeypatch):
     monkeypatch.setattr(verify.execute, "run_scenario", refuse)
 
 
-def test_update_baseline_writes_the_margins_deliberately(baseline):
+def test_update_baseline_writes_the_margins_deliberately(baseline, settling):
+    """The baseline holds the run's value, limit and margin = limit - value (50 s - settling)."""
     document = json.loads(baseline.read_text())
     assert document["format"] == "adcs-verify baseline 1"
     (run,) = document["runs"]
     assert run["name"] == "canx45_slew90" and run["spacecraft"] == "CanX-4&5" and run["members"] == 1
-    assert run["requirements"] == [{"id": "AC.16", "verdict": "pass", "value": 31.0, "limit": 50.0, "unit": "s", "margin": 19.0}]
+    value = settling["nominal"]
+    assert run["requirements"] == [{"id": "AC.16", "verdict": "pass", "value": value, "limit": 50.0, "unit": "s",
+                                    "margin": 50.0 - value}]
+    # regression baseline (the figure docs/design.md and the scenario file quote); regenerate:
+    # adcs-verify scenarios/canx45_slew90.yaml  (AC.16's value)
+    assert value == 31.0
 
 
 def test_missing_baseline_is_bad_input_before_anything_flies(root, tmp_path, capsys, no_flight):
@@ -101,22 +137,29 @@ def test_malformed_tolerances_are_bad_input_with_file_line_and_field(root, basel
     assert f"{tolerances}:2:" in capsys.readouterr().err
 
 
-def test_a_planted_regression_fails_the_gate_though_the_requirement_passes(scenario_variant, baseline, tmp_path, capsys):
+def test_a_planted_regression_fails_the_gate_though_the_requirement_passes(scenario_variant, baseline, settling, tmp_path,
+                                                                          capsys):
+    """The slower design's margin 50 - v1 shrinks from 50 - v0 by v1 - v0, beyond the default
+    allowance of 5 % of the baseline margin: regressed, exit 1, while AC.16 itself passes."""
+    v0, v1 = settling["nominal"], settling["slower"]
+    m0, m1 = 50.0 - v0, 50.0 - v1
+    assert 0.05 * m0 < m0 - m1 < m0  # the planted change is a regression the gate must see
     path = scenario_variant(SLEW, edit_scenario=slower_design)
     out = tmp_path / "out"
     assert main([str(path), "--baseline", str(baseline), "--out", str(out), "--tap", str(tmp_path / "r.tap")]) == 1
     captured = capsys.readouterr()
-    assert "PASS 36 s <= 50 (+14)" in captured.out
-    assert "baseline" in captured.out and "regressed  +19 -> +14 s" in captured.out
-    assert "canx45_slew90 AC.16 regressed: margin +19 -> +14 s (shrank 5, allowed 0.95)" in captured.err
+    assert f"PASS {v1:g} s <= 50 (+{m1:g})" in captured.out
+    assert "baseline" in captured.out and f"regressed  +{m0:g} -> +{m1:g} s" in captured.out
+    assert (f"canx45_slew90 AC.16 regressed: margin +{m0:g} -> +{m1:g} s (shrank {m0 - m1:g}, allowed {0.05 * m0:g})"
+            in captured.err)
     results = json.loads((out / "results.json").read_text())
     assert results["runs"][0]["requirements"][0]["verdict"] == "pass"
     gate = results["baseline"]
     assert gate["summary"]["regressed"] == 1 and gate["file"] == str(baseline)
     assert gate["requirements"][0] | {"allowed_shrink": None} == {
-        "run": "canx45_slew90", "id": "AC.16", "status": "regressed", "unit": "s", "value": 36.0, "baseline_value": 31.0,
-        "margin": 14.0, "baseline_margin": 19.0, "allowed_shrink": None}
-    assert gate["requirements"][0]["allowed_shrink"] == pytest.approx(0.05 * 19.0)
+        "run": "canx45_slew90", "id": "AC.16", "status": "regressed", "unit": "s", "value": v1, "baseline_value": v0,
+        "margin": m1, "baseline_margin": m0, "allowed_shrink": None}
+    assert gate["requirements"][0]["allowed_shrink"] == pytest.approx(0.05 * m0)
     failure = ET.parse(out / "junit.xml").getroot().find("testsuite/testcase/failure")
     assert failure is not None and failure.get("type") == "regressed"
     assert "| canx45_slew90 | AC.16 | regressed |" in (out / "results.md").read_text()

@@ -105,22 +105,44 @@ def test_the_statistical_criterion_needs_enough_passing_members():
 
 
 def test_a_statistical_requirement_is_judged_on_the_campaign(root, tmp_path):
+    """AC.17 at probability 0.5, confidence 0.9, over 4 members, with limits every member meets
+    (180 deg) and none meets (1e-9 deg). By hand, the one-sided Clopper-Pearson bound of k = n
+    passes solves p^n = 1 - c: 0.1^(1/4) = 0.5623 >= 0.5, a pass; of k = 0 it is 0, a fail."""
     reqs = yaml.safe_load((root / "requirements" / "canx45.yaml").read_text())
     ac17 = next(r for r in reqs["requirements"] if r["id"] == "AC.17")
-    ac17 |= {"id": "AC.17-P", "probability": 0.5, "confidence": 0.9}
-    (tmp_path / "reqs.yaml").write_text(yaml.safe_dump({"requirements": [ac17]}))
+    every = ac17 | {"id": "AC.17-P", "probability": 0.5, "confidence": 0.9, "limit": {"value": 180, "unit": "deg"}}
+    none = every | {"id": "AC.17-Q", "limit": {"value": 1e-9, "unit": "deg"}}
+    (tmp_path / "reqs.yaml").write_text(yaml.safe_dump({"requirements": [every, none]}))
     path = _mc(root, tmp_path, 200.0)
     data = yaml.safe_load(path.read_text())
     data["requirements"] = [{"file": str(tmp_path / "reqs.yaml")}]
     path.write_text(yaml.safe_dump(data))
     out = tmp_path / "out"
     code = main([str(path), "--monte-carlo", "4", "--out", str(out)])
-    r = json.loads((out / "results.json").read_text())["runs"][0]["requirements"][0]
-    passed = r["monte_carlo"]["passed"]
-    bound = lower_bound(passed, 4, 0.9)
-    assert r["value"] == pytest.approx(bound) and r["limit"] == 0.5 and r["monte_carlo"]["criterion"]["lower_bound"] == pytest.approx(bound)
-    assert r["verdict"] == ("pass" if bound >= 0.5 else "fail") and code == (0 if bound >= 0.5 else 1)
-    assert "with probability >= 0.5 at 90 % confidence" in r["statement"]
+    passing, failing = json.loads((out / "results.json").read_text())["runs"][0]["requirements"]
+    assert passing["monte_carlo"]["passed"] == 4 and failing["monte_carlo"]["passed"] == 0
+    assert passing["value"] == pytest.approx(0.1 ** 0.25, rel=1e-9) and passing["limit"] == 0.5
+    assert passing["monte_carlo"]["criterion"]["lower_bound"] == pytest.approx(0.1 ** 0.25, rel=1e-9)
+    assert passing["verdict"] == "pass" and failing["verdict"] == "fail" and failing["value"] == 0.0
+    assert code == 1  # one requirement fails
+    assert "with probability >= 0.5 at 90 % confidence" in passing["statement"]
+
+
+def test_the_one_sided_bound_is_the_root_of_the_binomial_tail():
+    """lower_bound(k, n, c) = p with P(X >= k | n, p) = 1 - c (Clopper-Pearson one-sided), here
+    solved by bisection on the binomial sum: k = 3 of 4 at 90 % gives 0.3205 (< 0.5, a fail)."""
+    from math import comb
+
+    def tail(p, k, n):
+        return sum(comb(n, j) * p**j * (1 - p) ** (n - j) for j in range(k, n + 1))
+
+    for k, n, c in ((3, 4, 0.9), (7, 10, 0.95), (299, 299, 0.95), (1, 20, 0.9)):
+        lo, hi = 0.0, 1.0
+        for _ in range(100):
+            mid = (lo + hi) / 2
+            lo, hi = (mid, hi) if tail(mid, k, n) < 1 - c else (lo, mid)
+        assert lower_bound(k, n, c) == pytest.approx(lo, abs=1e-9), (k, n, c)
+    assert lower_bound(3, 4, 0.9) == pytest.approx(0.32046, abs=1e-5)
 
 
 def test_a_crashing_member_is_an_error_with_its_seed_and_the_rest_complete(root, tmp_path, monkeypatch, capsys):

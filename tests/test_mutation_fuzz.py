@@ -110,8 +110,27 @@ def lay_out(texts, where: Path) -> Path:
     return where / "scenarios"
 
 
-def check_contract(code, err, out: Path):
+def has_non_finite(text: str) -> bool:
+    """Whether a YAML text parses to a tree holding a NaN or an infinity (False if it does not parse)."""
+    def walk(node):
+        if isinstance(node, dict):
+            return any(walk(v) for v in node.values())
+        if isinstance(node, list):
+            return any(walk(v) for v in node)
+        return isinstance(node, float) and not math.isfinite(node)
+
+    try:
+        return walk(yaml.safe_load(text))
+    except yaml.YAMLError:
+        return False
+
+
+def check_contract(code, err, out: Path, read_texts=()):
+    """Exit 0, 1 or 2, never a traceback; exit 2 as file:line lines, --out untouched. Every number
+    must be finite (README): a NaN or inf in a file the run reads is exit 2, never a verdict."""
     assert code in (0, 1, 2), err
+    if any(has_non_finite(text) for text in read_texts):
+        assert code == 2, f"exit {code} after a non-finite number was injected\n{err}"
     assert "Traceback" not in err, err
     if code == 2:
         lines = [line for line in err.splitlines() if line.strip()]
@@ -141,7 +160,7 @@ def test_mutations_in_process_never_crash(texts, which, tmp_path_factory, monkey
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         code = main([str(scenarios / f"{which}.yaml"), "--out", str(out)])
-    check_contract(code, err.getvalue(), out)
+    check_contract(code, err.getvalue(), out, (texts[which], texts["requirements"]))
 
 
 @settings(max_examples=6, deadline=None, derandomize=True, database=None,
@@ -156,4 +175,4 @@ def test_mutations_through_the_console_entry_point(texts, tmp_path_factory):
         [sys.executable, "-m", "verify.cli", str(scenarios / "slew.yaml"), str(scenarios / "orbit.yaml"), "--out", str(out)],
         capture_output=True, text=True, env=env, timeout=600,
     )
-    check_contract(done.returncode, done.stderr, out)
+    check_contract(done.returncode, done.stderr, out, texts.values())

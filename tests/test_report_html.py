@@ -4,6 +4,7 @@ and the report rendered by a real browser (headless Chromium)."""
 from __future__ import annotations
 
 import base64
+import html
 import io
 import re
 import shutil
@@ -169,6 +170,60 @@ def test_a_hash_inside_quotes_is_not_a_comment(tmp_path):
 # --- run plots ---------------------------------------------------------------------------------
 
 
+def _drawn(plot, signals, monkeypatch, **kwargs):
+    """The matplotlib figure ``plot`` draws (captured as it is closed) and its PNG bytes."""
+    figures = []
+    real_close = plt.close
+    monkeypatch.setattr(plt, "close", lambda fig=None: (figures.append(fig), real_close(fig)))
+    buffer = io.BytesIO()
+    plot(signals, buffer, scenario_name="s", **kwargs)
+    monkeypatch.setattr(plt, "close", real_close)
+    return figures[-1], buffer.getvalue()
+
+
+def _curves(ax) -> list[np.ndarray]:
+    return [np.asarray(line.get_ydata(), float) for line in ax.get_lines() if len(line.get_xdata()) > 2]
+
+
+def _vertical_lines_at(ax) -> list[float]:
+    return [float(line.get_xdata()[0]) for line in ax.get_lines()
+            if len(line.get_xdata()) == 2 and line.get_xdata()[0] == line.get_xdata()[1]]
+
+
+def test_attitude_plot_draws_the_recorded_errors_rates_and_target_changes(flown, monkeypatch):
+    """Panel 1: attitude_error and each pointing error in deg; panel 2 the same (log, floored);
+    panel 3: omega_b in deg/s; a dotted line at the target change (10 s) in each panel."""
+    _, _, signals, _ = flown
+    fig, png = _drawn(plot_attitude, signals, monkeypatch)
+    assert png.startswith(PNG)
+    errors = [np.rad2deg(signals[name][0]) for name in ("attitude_error", "pointing_error_gps_antenna", "pointing_error_thruster")]
+    top, log, rates = fig.axes[:3]
+    for drawn, expected in zip(_curves(top), errors, strict=True):
+        np.testing.assert_allclose(drawn, expected, rtol=1e-12)
+    for drawn, expected in zip(_curves(log), errors, strict=True):
+        np.testing.assert_allclose(drawn, np.maximum(expected, 1e-5 * max(e.max() for e in errors)), rtol=1e-12)
+    for drawn, expected in zip(_curves(rates), np.rad2deg(signals["omega_b"][0]).T, strict=True):
+        np.testing.assert_allclose(drawn, expected, rtol=1e-12)
+    assert all(_vertical_lines_at(ax) == [10.0] for ax in (top, log, rates))
+    assert max(errors[0]) == pytest.approx(90.0, abs=0.5)  # the 90 deg slew is what is drawn
+
+
+def test_wheel_plot_draws_the_recorded_speeds_and_torques(flown, monkeypatch):
+    """Panel 1: wheel_speed (rad/s); panel 2: per wheel the command (dashed) then the delivered
+    motor torque, in mN m."""
+    _, _, signals, _ = flown
+    fig, png = _drawn(plot_wheels, signals, monkeypatch)
+    assert png.startswith(PNG)
+    speeds, torques = fig.axes[0], fig.axes[1]
+    for drawn, expected in zip(_curves(speeds), signals["wheel_speed"][0].T, strict=True):
+        np.testing.assert_allclose(drawn, expected, rtol=1e-12)
+    expected = [c for i in range(3) for c in (signals["wheel_torque_cmd"][0][:, i], signals["wheel_torque_motor"][0][:, i])]
+    lines = [line for line in torques.get_lines() if len(line.get_xdata()) > 2]
+    assert [line.get_linestyle() for line in lines] == ["--", "-"] * 3
+    for line, values in zip(lines, expected, strict=True):
+        np.testing.assert_allclose(np.asarray(line.get_ydata(), float), values * 1e3, rtol=1e-12)
+
+
 def test_run_plots_write_pngs_to_streams_and_files(flown, tmp_path):
     _, _, signals, figures = flown
     for name in ("attitude.png", "wheels.png"):
@@ -183,19 +238,23 @@ def test_run_plots_write_pngs_to_streams_and_files(flown, tmp_path):
         assert path.read_bytes().startswith(PNG)
 
 
-def test_run_plots_accept_events_with_a_member(flown):
+def test_run_plots_accept_events_with_a_member(flown, monkeypatch):
     _, _, signals, _ = flown
 
     signals = type(signals)(signals.t_s, signals.channels, signals.events + [Event("thruster_firing", 50.0, {}, 0),
                                                                             Event("target_change", 70.0, {}, 1)], signals.provenance)
     assert _png(plot_attitude, signals, "members").startswith(PNG)
     assert _png(plot_wheels, signals, "members").startswith(PNG)
+    fig, _ = _drawn(plot_attitude, signals, monkeypatch)  # member 0: its own firing, not member 1's target change
+    for ax in fig.axes[:3]:
+        assert _vertical_lines_at(ax) == [10.0]
+        assert [list(map(float, line.get_xdata())) for line in ax.get_lines() if line.get_marker() == "v"] == [[50.0]]
 
 
 # --- the report ---------------------------------------------------------------------------------
 
 
-def test_report_has_every_run_and_requirement_and_the_matrix_first(report, document):
+def test_report_has_every_run_and_requirement_and_the_matrix_first(report, document, flown):
     assert report.startswith("<!DOCTYPE html>")
     matrix = report.index('id="requirement-matrix"')
     for run in document["runs"]:
@@ -210,7 +269,8 @@ def test_report_has_every_run_and_requirement_and_the_matrix_first(report, docum
     assert "margin +19 s" in report and "+38 %" in report
     assert "requirements/canx45.yaml" in report and "settling_time" in report
     assert document["runs"][0]["scenario_sha256"] in report
-    assert "closed-loop" in report or "<pre>" in report  # the controller design
+    design = flown[1].design.summary()  # the controller design, escaped, in its own block
+    assert design and f"<pre>{html.escape(design)}</pre>" in report
 
 
 def test_report_escapes_all_text(report):

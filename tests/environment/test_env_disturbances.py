@@ -81,9 +81,9 @@ def test_aero_single_face_on_panel_hand_computation():
     c_bi = np.eye(3)
     out = np.zeros(3)
     dist.aero_torque_into(c_bi, np.array([speed, 0.0, 0.0]), rho, panels, cd, out)
-    f = -0.5 * rho * cd * area * speed**2  # x-component of the force, -3.657e-7 N
-    np.testing.assert_allclose(out, [0.0, 0.003 * f, -0.005 * f], rtol=1e-12)
-    assert abs(f - (-0.5 * 1.454e-13 * 2.2 * 0.04 * 7560.0**2)) < 1e-18
+    # by hand: v^2 = 5.71536e7 m^2/s^2; 1/2 rho Cd A v^2 = 0.5 x 1.454e-13 x 2.2 x 0.04 x 5.71536e7
+    # = 3.6564587e-7 N against the flow; tau_y = c_z F = -1.0969376e-9, tau_z = -c_y F = +1.8282294e-9 N m
+    np.testing.assert_allclose(out, [0.0, -1.0969376e-9, 1.8282294e-9], rtol=1e-7, atol=0)
     # Flow from behind: the panel is not wetted.
     dist.aero_torque_into(c_bi, np.array([-speed, 0.0, 0.0]), rho, panels, cd, out)
     np.testing.assert_allclose(out, 0.0, atol=0)
