@@ -27,19 +27,44 @@ def results(tmp_path_factory):
     code = main([str(path), "--out", str(out)])
     import json
 
-    return code, json.loads((out / "results.json").read_text())["runs"][0]["requirements"], np.load(out / "brite_like" / "signals.npz")
+    signals = out / "brite_like" / "signals.npz"
+    return code, json.loads((out / "results.json").read_text())["runs"][0]["requirements"], np.load(signals), signals
 
 
-def test_every_brite_requirement_is_measured(results):
-    code, reqs, _ = results
+def test_every_brite_requirement_is_measured_and_judged_by_its_comparison(results):
+    """Each verdict is pass exactly when value <comparison> limit, its margin the signed distance
+    (limit - value for <=, value - limit for >=); exit 0 exactly when all pass."""
+    code, reqs, _, _ = results
     assert [r["id"] for r in reqs] == ["AC.10", "AC.11", "AC.12", "AC.13", "DET-BRITE"]
     for r in reqs:
-        assert r["verdict"] in ("pass", "fail") and r["value"] is not None and r["margin"] is not None, r
+        meets = r["value"] <= r["limit"] if r["comparison"] == "<=" else r["value"] >= r["limit"]
+        assert r["verdict"] == ("pass" if meets else "fail"), r
+        margin = r["limit"] - r["value"] if r["comparison"] == "<=" else r["value"] - r["limit"]
+        assert r["margin"] == pytest.approx(margin, rel=1e-9, abs=1e-12), r
     assert code == (0 if all(r["verdict"] == "pass" for r in reqs) else 1)
 
 
+def test_brite_values_are_the_hand_computed_ones(results):
+    """DET-BRITE: RMS of determination_error over the run, arcsec; AC.10: RMS of the telescope
+    pointing error over the observation [1200, 2100) s, deg; AC.13: the settling time into the
+    0.5 deg band after the slew at 600 s, min (tests/test_mission_scenarios.py's hand evaluation)."""
+    from test_mission_scenarios import rms, settling_by_hand
+
+    _, reqs, npz, _ = results
+    r = {req["id"]: req for req in reqs}
+    t = npz["t_s"]
+    assert r["DET-BRITE"]["value"] == pytest.approx(np.rad2deg(rms(npz["determination_error"][0])) * 3600, rel=1e-6)
+    observing = (t >= 1200.0) & (t < 2100.0)
+    assert r["AC.10"]["value"] == pytest.approx(np.rad2deg(rms(npz["pointing_error_telescope"][0][observing])), rel=1e-6)
+    from adcs.core.signals import Signals
+
+    signals = Signals.load(results[3])
+    worst = settling_by_hand(signals, "pointing_error_telescope", lambda e: np.deg2rad(0.5), np.inf, 60.0 * r["AC.13"]["limit"])
+    assert worst is not None and worst[1] and r["AC.13"]["value"] * 60.0 == pytest.approx(worst[0], abs=1e-9)
+
+
 def test_ac13_budget_is_the_orbit_less_the_longest_eclipse_and_the_observation(results):
-    _, reqs, signals = results
+    _, reqs, signals, _ = results
     ac13 = next(r for r in reqs if r["id"] == "AC.13")
     mu = 398600.8e9
     r, v = np.linalg.norm(signals["r_i"][0], axis=-1), np.linalg.norm(signals["v_i"][0], axis=-1)
