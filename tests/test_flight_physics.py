@@ -295,19 +295,20 @@ def pid_hold(tmp_path_factory):
 
 def test_pd_hold_settles_at_ke_inverse_d(pd_hold):
     """At rest u_b + d = 0 with u_b = -K_e e (omega = 0): the error's vector part e = K_e^-1 d,
-    K_e the design's own gain; the body is at rest (omega_b ~ 0) and the wheels absorb d."""
+    K_e the design's own gain; the body is at rest (omega_b ~ 0) and the wheels absorb d. After
+    400 s (the slowest closed-loop mode's time constant is about 16 s) to 1e-9 (measured 5e-15)."""
     built, s = pd_hold
     expected = np.linalg.solve(built.design.k_e_n_m, D_N_M)
     e_bt = s["q_bt"][0, -1, :3]
-    np.testing.assert_allclose(e_bt, expected, rtol=1e-6)
-    assert np.abs(s["omega_b"][0, -1]).max() < 1e-9
-    np.testing.assert_allclose(s["torque_demand_b"][0, -1], -D_N_M, rtol=1e-6)
+    np.testing.assert_allclose(e_bt, expected, rtol=1e-9)
+    assert np.abs(s["omega_b"][0, -1]).max() < 1e-12
+    np.testing.assert_allclose(s["torque_demand_b"][0, -1], -D_N_M, rtol=1e-9)
 
 
 def test_pid_hold_nulls_the_error_and_carries_d_in_the_integral(pid_hold, pd_hold):
-    """With integral action the steady error is zero: |e| under 1e-3 of the PD's K_e^-1 d after
-    600 s, and the demand still balances d."""
+    """With integral action the steady error is zero: |e| under 1e-9 of the PD's K_e^-1 d after
+    600 s (measured 3e-16), and the demand still balances d, now through K_i p."""
     built, s = pid_hold
     pd_error = np.linalg.norm(np.linalg.solve(pd_hold[0].design.k_e_n_m, D_N_M))
-    assert np.linalg.norm(s["q_bt"][0, -1, :3]) < 1e-3 * pd_error
-    np.testing.assert_allclose(s["torque_demand_b"][0, -1], -D_N_M, rtol=1e-3)
+    assert np.linalg.norm(s["q_bt"][0, -1, :3]) < 1e-9 * pd_error
+    np.testing.assert_allclose(s["torque_demand_b"][0, -1], -D_N_M, rtol=1e-9)
