@@ -22,7 +22,7 @@ from pathlib import Path
 import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from verify.cli import main
+from verify.cli import main as cli_main
 
 ROOT = Path(__file__).resolve().parents[1]
 ERROR_LINE = re.compile(r"^adcs-verify: error: .+:\d+:\d+: \S+: .+")
@@ -110,6 +110,25 @@ def lay_out(texts, where: Path) -> Path:
     return where / "scenarios"
 
 
+LAST_ARGV: list[str] = []  # the in-process CLI's last arguments: which files that run read
+
+
+def main(argv):
+    """verify.cli.main, remembering its arguments (the test functions' source stays as it was, so
+    hypothesis' derandomised examples stay the same)."""
+    LAST_ARGV[:] = argv
+    return cli_main(argv)
+
+
+def files_read(out: Path) -> list[Path]:
+    """The files of ``out``'s layout (lay_out) the run read: the scenario the in-process CLI was
+    given, or both (the console entry point flies both), and the requirements."""
+    where = out.parent
+    given = [Path(a) for a in LAST_ARGV if a.endswith(".yaml") and Path(a).parent == where / "scenarios"]
+    scenarios = given or [where / "scenarios" / f"{name}.yaml" for name in ("slew", "orbit")]
+    return [*scenarios, where / "requirements" / "canx45.yaml"]
+
+
 def has_non_finite(text: str) -> bool:
     """Whether a YAML text parses to a tree holding a NaN or an infinity (False if it does not parse)."""
     def walk(node):
@@ -125,11 +144,11 @@ def has_non_finite(text: str) -> bool:
         return False
 
 
-def check_contract(code, err, out: Path, read_texts=()):
+def check_contract(code, err, out: Path):
     """Exit 0, 1 or 2, never a traceback; exit 2 as file:line lines, --out untouched. Every number
     must be finite (README): a NaN or inf in a file the run reads is exit 2, never a verdict."""
     assert code in (0, 1, 2), err
-    if any(has_non_finite(text) for text in read_texts):
+    if any(has_non_finite(path.read_text()) for path in files_read(out)):
         assert code == 2, f"exit {code} after a non-finite number was injected\n{err}"
     assert "Traceback" not in err, err
     if code == 2:
@@ -160,7 +179,7 @@ def test_mutations_in_process_never_crash(texts, which, tmp_path_factory, monkey
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         code = main([str(scenarios / f"{which}.yaml"), "--out", str(out)])
-    check_contract(code, err.getvalue(), out, (texts[which], texts["requirements"]))
+    check_contract(code, err.getvalue(), out)
 
 
 @settings(max_examples=6, deadline=None, derandomize=True, database=None,
@@ -175,4 +194,4 @@ def test_mutations_through_the_console_entry_point(texts, tmp_path_factory):
         [sys.executable, "-m", "verify.cli", str(scenarios / "slew.yaml"), str(scenarios / "orbit.yaml"), "--out", str(out)],
         capture_output=True, text=True, env=env, timeout=600,
     )
-    check_contract(done.returncode, done.stderr, out, texts.values())
+    check_contract(done.returncode, done.stderr, out)
