@@ -22,7 +22,7 @@ from pathlib import Path
 import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from verify.cli import main
+from verify.cli import main as cli_main
 
 ROOT = Path(__file__).resolve().parents[1]
 ERROR_LINE = re.compile(r"^adcs-verify: error: .+:\d+:\d+: \S+: .+")
@@ -110,8 +110,46 @@ def lay_out(texts, where: Path) -> Path:
     return where / "scenarios"
 
 
+LAST_ARGV: list[str] = []  # the in-process CLI's last arguments: which files that run read
+
+
+def main(argv):
+    """verify.cli.main, remembering its arguments (the test functions' source stays as it was, so
+    hypothesis' derandomised examples stay the same)."""
+    LAST_ARGV[:] = argv
+    return cli_main(argv)
+
+
+def files_read(out: Path) -> list[Path]:
+    """The files of ``out``'s layout (lay_out) the run read: the scenario the in-process CLI was
+    given, or both (the console entry point flies both), and the requirements."""
+    where = out.parent
+    given = [Path(a) for a in LAST_ARGV if a.endswith(".yaml") and Path(a).parent == where / "scenarios"]
+    scenarios = given or [where / "scenarios" / f"{name}.yaml" for name in ("slew", "orbit")]
+    return [*scenarios, where / "requirements" / "canx45.yaml"]
+
+
+def has_non_finite(text: str) -> bool:
+    """Whether a YAML text parses to a tree holding a NaN or an infinity (False if it does not parse)."""
+    def walk(node):
+        if isinstance(node, dict):
+            return any(walk(v) for v in node.values())
+        if isinstance(node, list):
+            return any(walk(v) for v in node)
+        return isinstance(node, float) and not math.isfinite(node)
+
+    try:
+        return walk(yaml.safe_load(text))
+    except yaml.YAMLError:
+        return False
+
+
 def check_contract(code, err, out: Path):
+    """Exit 0, 1 or 2, never a traceback; exit 2 as file:line lines, --out untouched. Every number
+    must be finite (README): a NaN or inf in a file the run reads is exit 2, never a verdict."""
     assert code in (0, 1, 2), err
+    if any(has_non_finite(path.read_text()) for path in files_read(out)):
+        assert code == 2, f"exit {code} after a non-finite number was injected\n{err}"
     assert "Traceback" not in err, err
     if code == 2:
         lines = [line for line in err.splitlines() if line.strip()]
