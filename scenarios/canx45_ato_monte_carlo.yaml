@@ -154,9 +154,13 @@ dispersions:
   # wheel bearings: viscous friction +-50 % (uniform), the torque loop's settling time +-20 %
   - {parameter: "spacecraft.wheels[*].viscous_damping_n_m_s", distribution: uniform, low: -50, high: 50, unit: "%"}
   - {parameter: "spacecraft.wheels[*].torque_loop_settling_s", distribution: uniform, low: -20, high: 20, unit: "%"}
-  # sensor mounting and calibration: magnetometer misalignment 0.5 deg and bias 0.2 uT per axis
-  # (1 sigma), gyro scale factor error 0.2 % per axis (1 sigma, added to the nominal)
-  - {parameter: "spacecraft.sensors.magnetometer.misalignment_deg", distribution: normal, sigma: 0.5}
+  # sensor calibration residuals: the truth moves, the flight software keeps the calibration the
+  # spacecraft section states (believed_*). Magnetometer misalignment: the source's three-point
+  # calibration is good to about +-1 deg (reference section 4), drawn uniform within +-1 deg per
+  # axis (ASSUMPTION: the distribution inside the source's bound); bias residual 0.2 uT per axis
+  # (1 sigma, ASSUMPTION); gyro scale factor error 0.2 % per axis (1 sigma, added to the nominal;
+  # the flight software applies no scale factor, so it is uncalibrated by design)
+  - {parameter: "spacecraft.sensors.magnetometer.misalignment_deg", distribution: uniform, low: -1, high: 1}
   - {parameter: "spacecraft.sensors.magnetometer.bias_ut", distribution: normal, sigma: 0.2}
   - {parameter: "spacecraft.sensors.gyro.scale_factor_error", distribution: normal, sigma: 0.002}
   # the thrusters' misalignment jolt: +-30 % (uniform) about its nominal magnitude

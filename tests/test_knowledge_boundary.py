@@ -125,3 +125,25 @@ def test_a_stated_belief_changes_the_flight_softwares_tables_and_nothing_of_the_
     for n in truth.magnetometer._fields:
         if not n.startswith("believed_"):
             assert np.array_equal(getattr(truth.magnetometer, n), getattr(other.magnetometer, n)), n
+
+
+def test_a_true_error_with_no_stated_belief_is_an_assumption_in_the_report(tmp_path):
+    """The bundled ATO scenario with its stated magnetometer calibration removed: the report's
+    parameter table marks the misalignment and bias as assumptions flown uncalibrated."""
+    from verify.report.parameters import effective_parameters
+
+    file, raw, marks, _, _ = LOADED["canx45_ato.yaml"]
+    data = with_values(raw, {})
+    data["spacecraft"]["sensors"]["magnetometer"] = {}
+    path = tmp_path / "uncalibrated.yaml"
+    import yaml
+
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    scenario = validate(Scenario, data, marks, path)
+    rows = {r["path"]: r for r in effective_parameters(scenario, path)}
+    for key in ("misalignment_deg", "bias_ut"):
+        row = rows[f"spacecraft.sensors.magnetometer.{key}"]
+        assert row["assumption"] and f"flies uncalibrated: no believed_{key} is stated" in row["comment"], row
+    stated = {r["path"]: r for r in effective_parameters(LOADED["canx45_ato.yaml"][3], file)}
+    assert "flies uncalibrated" not in stated["spacecraft.sensors.magnetometer.misalignment_deg"]["comment"]
+    assert "flies uncalibrated" in stated["spacecraft.sensors.gyro.scale_factor_error"]["comment"]

@@ -26,7 +26,7 @@ from adcs.fsw.guidance import TargetLawConfig, target_law_problems
 from adcs.fsw.modes import ModeRow
 from adcs.scenario.budget import MAX_SUBSTEPS_PER_FRAME, estimate_run_bytes, human_bytes, memory_budget_bytes
 from adcs.scenario.dispersions import DispersionSpec, parameters
-from adcs.sensors.gyro import GyroConfig
+from adcs.sensors.gyro import GyroConfig, uncalibrated as gyro_uncalibrated
 from adcs.sensors.magnetometer import MagnetometerConfig, uncalibrated as magnetometer_uncalibrated
 from adcs.sensors.star_tracker import StarTrackerConfig
 from adcs.sensors.sun_sensors import SunSensorsConfig, uncalibrated as sun_sensors_uncalibrated
@@ -141,8 +141,9 @@ class SensorsSpec(Strict):
     def uncalibrated(self) -> dict[str, str]:
         """{dotted path: why} of every true sensor error the flight software is not told of
         (no belief stated: it assumes the ideal; the report lists each as an assumption)."""
-        return ({f"spacecraft.sensors.magnetometer.{k}": v for k, v in magnetometer_uncalibrated(self.magnetometer).items()}
-                | {f"spacecraft.sensors.sun_sensors.{k}": v for k, v in sun_sensors_uncalibrated(self.sun_sensors).items()})
+        found = {"gyro": gyro_uncalibrated(self.gyro), "magnetometer": magnetometer_uncalibrated(self.magnetometer),
+                 "sun_sensors": sun_sensors_uncalibrated(self.sun_sensors)}
+        return {f"spacecraft.sensors.{sensor}.{key}": why for sensor, keys in found.items() for key, why in keys.items()}
 
     def needing_environment(self) -> list[str]:
         """Fitted sensors that read the orbit, the field or the sun."""

@@ -165,6 +165,14 @@ class GyroParams(NamedTuple):
     range_rad_s: np.ndarray  # (N, 3)
 
 
+def uncalibrated(cfg: GyroConfig | None) -> dict[str, str]:
+    """{key: why} of the gyro's true errors the flight software is not told of: it applies no
+    scale-factor correction (its belief is the ideal G_s = 1); the bias it estimates."""
+    if cfg is None or not any(cfg.scale_factor_error):
+        return {}
+    return {"scale_factor_error": "flies uncalibrated: the flight software applies no scale factor (it assumes 0)"}
+
+
 def gyro_from_config(cfg: GyroConfig | None, n_members: int) -> GyroParams:
     """Batched parameters from the validated section; None: no gyros (enabled 0, same shapes)."""
     if cfg is None:
