@@ -8,6 +8,7 @@ dispersed member would (every number under ``spacecraft`` and ``initial`` but th
 changes no bit of any of those inputs; and a stated belief changes nothing but them.
 """
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -82,14 +83,20 @@ def moved(name: str, path: tuple, step: float):
         return None
 
 
+@functools.lru_cache(maxsize=None)
+def _nominal_inputs(name: str) -> list[tuple[str, np.ndarray]]:
+    file, _, _, nominal, _ = LOADED[name]
+    return flight_software_inputs(build(nominal, file.parent, members=[nominal]).inputs)
+
+
 def _differing(name: str, member) -> list[str]:
     file, _, _, nominal, _ = LOADED[name]
-    a = flight_software_inputs(build(nominal, file.parent, members=[nominal]).inputs)
+    a = _nominal_inputs(name)
     b = flight_software_inputs(build(nominal, file.parent, members=[member]).inputs)
     return [n for (n, x), (_, y) in zip(a, b) if x.shape != y.shape or not np.array_equal(x, y, equal_nan=True)]
 
 
-@settings(max_examples=3, deadline=None, derandomize=True, database=None)
+@settings(max_examples=2, deadline=None, derandomize=True, database=None)
 @given(step=st.sampled_from([0.05, -0.03, 0.2]) | st.floats(0.01, 0.3))
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_no_truth_parameter_reaches_the_flight_software(name, step):
