@@ -15,8 +15,10 @@ NOISE_FREE = {
     "gyro": {"noise_std_deg_s": 0.0, "in_run_bias_std_deg_s": 0.0, "on_off_bias_std_deg_s": 0.0,
              "scale_factor_error": [0.0, 0.0, 0.0], "lsb_deg_s": 1e-9},
     "magnetometer": {"noise_std_counts": [0.0, 0.0, 0.0], "gain_counts_per_ut": [1e7, 1e7, 1e7],
+                     "believed_gain_counts_per_ut": [1e7, 1e7, 1e7],  # the flight software is told
                      "misalignment_deg": [0.0, 0.0, 0.0], "bias_ut": [0.0, 0.0, 0.0], "available_fraction": 1.0},
-    "sun_sensors": {"fine": {"pixels_per_axis": 1 << 24, "pixel_pitch_um": 6.5 / (1 << 16)}, "albedo": {"enabled": False}},
+    "sun_sensors": {"fine": {"pixels_per_axis": 1 << 24, "pixel_pitch_um": 6.5 / (1 << 16),
+                             "believed_pixel_pitch_um": 6.5 / (1 << 16)}, "albedo": {"enabled": False}},
 }
 
 
