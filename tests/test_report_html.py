@@ -154,8 +154,12 @@ def test_parameters_cover_every_leaf_once():
     assert rows["spacecraft.sensors.star_tracker"]["value"] is None and rows["flight_software.modes"]["value"] == []
     assert rows["spacecraft.magnetorquers.max_dipole_a_m2"]["assumption"]
     assert rows["flight_software.magnetorquer_law.gain_per_s"]["assumption"]
-    assert rows["environment.orbit.tle_name"]["line"] == 99
-    assert not any(p["assumption"] for p in rows.values() if p["line"] is None)
+    tle_line = next(n for n, line in enumerate(ORBIT.read_text().splitlines(), 1) if line.strip().startswith("tle_name:"))
+    assert rows["environment.orbit.tle_name"]["line"] == tle_line
+    # a default is an assumption only where the flight software flies a true error it is not told of
+    defaults = [p for p in rows.values() if p["line"] is None and p["assumption"]]
+    assert [p["path"] for p in defaults] == ["spacecraft.sensors.gyro.scale_factor_error"]
+    assert "flies uncalibrated" in defaults[0]["comment"]
 
 
 def test_a_hash_inside_quotes_is_not_a_comment(tmp_path):
