@@ -2,9 +2,13 @@
 processes (issue: the cache broke every run after the 33rd, and 1 concurrent pair in 12).
 
 Each process gets its own cache root (XDG_CACHE_HOME) so the test sees exactly what the CLI
-writes there. Slow: the cold runs compile the kernels (about a minute on two cores)."""
+writes there. Slow: the cold runs compile the kernels (about a minute and a half on two cores), so
+each test compiles only what it is about: the cold concurrent pair compiles, the forty sequential
+runs start from a copy of the suite's own warm cache, and the edit test compiles twice (before and
+after the edit)."""
 
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -13,7 +17,10 @@ from pathlib import Path
 
 import pytest
 
-from adcs.core.jit_cache import IN_USE_S, KEEP_OTHER, prune_fingerprints
+import numba.core.config as numba_config
+
+from adcs.core.jit_cache import (IN_USE_S, KEEP_OTHER, cache_base, configure_numba_cache, prune_fingerprints,
+                                 source_fingerprint, tree_fingerprint)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = [str(ROOT / "scenarios" / "canx45_slew90.yaml"), str(ROOT / "scenarios" / "canx45_disturbed_orbit.yaml")]
@@ -30,12 +37,24 @@ def cli(cache_root: Path, *args: str, debug_cache: bool = False) -> subprocess.C
 
 
 def cache_files(cache_root: Path) -> list[Path]:
-    return sorted(p for p in cache_root.rglob("*") if p.is_file())
+    """The files of adcs-verify's caches under ``cache_root`` (matplotlib keeps its font list beside them)."""
+    return sorted(p for p in (cache_root / "adcs-verify").rglob("*") if p.is_file())
+
+
+def warm_copy_of_the_suites_cache(cache_root: Path) -> int:
+    """Fill ``cache_root`` (an XDG_CACHE_HOME) with a copy of this process's kernel cache after a
+    CLI run of SCENARIOS on it (which compiles only if nothing in the suite has yet); the number
+    of files copied. numba keys an entry by its source file's path and stamp, the same here."""
+    done = subprocess.run([sys.executable, "-m", "verify.cli", *SCENARIOS], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    shutil.copytree(numba_config.CACHE_DIR, cache_root / "adcs-verify" / "numba" / source_fingerprint())
+    return len(cache_files(cache_root))
 
 
 @pytest.mark.slow
-def test_forty_sequential_runs_pass_and_the_cache_stops_growing_after_the_first(tmp_path):
+def test_forty_sequential_runs_on_a_warm_cache_pass_and_write_nothing(tmp_path):
     cache = tmp_path / "cache"
+    copied = warm_copy_of_the_suites_cache(cache)
     counts = []
     for run in range(1, 41):
         args = ("--out", str(tmp_path / "out")) if run in (1, 2, 40) else ()
@@ -45,23 +64,27 @@ def test_forty_sequential_runs_pass_and_the_cache_stops_growing_after_the_first(
         if run == 3:  # a warm process loads every kernel and compiles (saves) nothing
             log = done.stdout + done.stderr
             assert "data loaded from" in log and "data saved to" not in log and "index saved to" not in log
-    assert counts[0] > 0 and counts[1] == counts[0] and counts[-1] == counts[1], counts
+    assert copied > 0 and counts == [copied] * 40, (copied, counts)
 
-    # warm and concurrent: four processes at once on the cache the sequential runs made
+    # warm and concurrent: four processes at once on the cache the sequential runs used
     with ThreadPoolExecutor(4) as pool:
         results = list(pool.map(lambda _: cli(cache), range(4)))
     assert [r.returncode for r in results] == [0] * 4, [r.stderr[-1000:] for r in results]
-    assert len(cache_files(cache)) == counts[-1]
+    assert len(cache_files(cache)) == copied
 
 
 @pytest.mark.slow
-def test_four_concurrent_runs_on_a_cold_cache_all_pass(tmp_path):
+def test_a_concurrent_pair_on_a_cold_cache_both_pass_and_the_cache_then_stops_growing(tmp_path):
+    """Two processes compile and save the same kernels at once (the race of the original issue:
+    1 concurrent pair in 12 failed); a third run and a fourth then load them and save nothing."""
     cache = tmp_path / "cache"
-    with ThreadPoolExecutor(4) as pool:
-        results = list(pool.map(lambda _: cli(cache), range(4)))
-    assert [r.returncode for r in results] == [0] * 4, [r.stderr[-1000:] for r in results]
+    with ThreadPoolExecutor(2) as pool:
+        results = list(pool.map(lambda _: cli(cache), range(2)))
+    assert [r.returncode for r in results] == [0] * 2, [r.stderr[-1000:] for r in results]
     settled = len(cache_files(cache))
-    assert cli(cache).returncode == 0 and len(cache_files(cache)) == settled
+    assert settled > 0
+    for _ in range(2):
+        assert cli(cache).returncode == 0 and len(cache_files(cache)) == settled
 
 
 def test_old_fingerprint_directories_are_pruned_but_recent_ones_kept(tmp_path):
@@ -115,17 +138,15 @@ def fly_copy(copy: Path, cache_env: dict) -> float:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("variable", ["NUMBA_CACHE_DIR", "XDG_CACHE_HOME"])
-def test_an_edit_to_an_inlined_module_reaches_the_next_flight_with_the_cache_pinned(tmp_path, variable):
+def test_an_edit_to_an_inlined_module_reaches_the_next_flight_with_the_cache_pinned(tmp_path):
     """tau_gg = 3 mu / r^3 o_b x (I o_b): doubling its factor 3 -> 6 in a copy of the package
     doubles the recorded torque in the next fresh process on the same pinned cache directory
-    (the kernel in adcs/fly/simulation.py inlines it; numba alone would load the old kernel)."""
-    import shutil
-
+    (the kernel in adcs/fly/simulation.py inlines it; numba alone would load the old kernel).
+    The unpinned root (XDG_CACHE_HOME) is keyed the same way: the test below."""
     copy = tmp_path / "copy"
     for part in ("adcs", "scenarios", "requirements"):
         shutil.copytree(ROOT / part, copy / part, ignore=shutil.ignore_patterns("__pycache__"))
-    cache_env = {variable: str(tmp_path / "pinned")}
+    cache_env = {"NUMBA_CACHE_DIR": str(tmp_path / "pinned")}
     before = fly_copy(copy, cache_env)
     source = copy / "adcs" / "environment" / "disturbances.py"
     assert source.read_text().count(GG_LINE) == 1
@@ -133,3 +154,25 @@ def test_an_edit_to_an_inlined_module_reaches_the_next_flight_with_the_cache_pin
     after = fly_copy(copy, cache_env)
     assert before != 0.0 and after == pytest.approx(2.0 * before, rel=1e-12), (before, after)
     assert len([p for p in (tmp_path / "pinned").rglob("*") if p.is_dir() and len(p.name) == 16]) == 2
+
+
+@pytest.mark.parametrize("variable", ["NUMBA_CACHE_DIR", "XDG_CACHE_HOME"])
+def test_either_cache_root_holds_the_kernels_under_the_sources_fingerprint(tmp_path, monkeypatch, variable):
+    """Pinned or not, numba's cache directory is <root>/adcs-verify/.../<fingerprint of the
+    sources>, and the fingerprint moves with any edit of any module: the edit test above flies
+    this for NUMBA_CACHE_DIR; here both roots resolve so, without compiling."""
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
+    monkeypatch.setenv(variable, str(tmp_path / "root"))
+    monkeypatch.setattr(numba_config, "CACHE_DIR", numba_config.CACHE_DIR)  # restored after the test
+    configure_numba_cache()
+    assert Path(numba_config.CACHE_DIR) == cache_base() / source_fingerprint()
+    assert Path(numba_config.CACHE_DIR).is_dir() and Path(numba_config.CACHE_DIR).is_relative_to(tmp_path / "root")
+
+    copy = tmp_path / "copy"
+    shutil.copytree(ROOT / "adcs", copy, ignore=shutil.ignore_patterns("__pycache__"))
+    before = tree_fingerprint(copy)
+    source = copy / "environment" / "disturbances.py"
+    source.write_text(source.read_text().replace(GG_LINE, GG_LINE.replace("3.0 *", "6.0 *")))
+    tree_fingerprint.cache_clear()
+    assert tree_fingerprint(copy) != before

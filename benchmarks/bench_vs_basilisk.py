@@ -1,0 +1,93 @@
+"""Speed where the user waits, side by side with Basilisk on the same machine in the same run.
+
+    .venv/bin/python benchmarks/bench_vs_basilisk.py [--basilisk-python /tmp/bskenv/bin/python] [--repeat 5]
+
+Basilisk runs in its own environment (see benchmarks/basilisk_cases.py for the one-line set-up);
+without it (no --basilisk-python and no $BSK_PYTHON) only this tool's side is measured.
+Each row is a ratio taken from this one run, on whatever machine runs it:
+1. time to verdict: the whole warm command ``adcs-verify scenarios/canx45_slew90.yaml`` (150 s
+   flown, fresh process, kernel and set-up caches warm, result cache off) against Basilisk's whole
+   process for its 600 s feedback slew; medians of --repeat;
+2. the full-model ATO flight (11,700 s, every model on; the kernel warm, best of --repeat) in
+   sim-s per wall-s, against Basilisk's perfect-navigation orbit of the same length;
+3. a 1,000-member one-orbit ATO campaign is bench_monte_carlo.py's (it reports its own memory);
+   Basilisk's side is estimated here as 1,000 one-orbit flights spread over the machine's cores.
+Issue 22's targets: (1) at most 0.5x Basilisk's process; (2) at least 20x its rate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from timing import best_of  # benchmarks/timing.py (the script's own directory is on sys.path)
+
+from adcs.fly.build import build
+from adcs.fly.run import load_scenario
+from adcs.fly.simulation import fly
+
+ROOT = Path(__file__).resolve().parents[1]
+CASES = ROOT / "benchmarks" / "basilisk_cases.py"
+ONE_ORBIT_S = 5838.0  # the ATO scenario's orbit period (bench_missions.py)
+
+
+def process_s(args: list[str]) -> float:
+    """Wall seconds of one whole process."""
+    start = time.perf_counter()
+    subprocess.run(args, check=True, capture_output=True, cwd=ROOT)
+    return time.perf_counter() - start
+
+
+def median_process_s(args: list[str], repeat: int) -> float:
+    process_s(args)  # warm-up: caches, and the OS's file cache
+    return statistics.median(process_s(args) for _ in range(repeat))
+
+
+def basilisk(python: str, case: str, *extra: str) -> dict:
+    done = subprocess.run([python, str(CASES), case, *extra], check=True, capture_output=True, text=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def ato_flight_rate(repeat: int) -> float:
+    """Sim-s per wall-s of the full-model ATO flight, kernel warm (the CLI's reported flight)."""
+    path = ROOT / "scenarios" / "canx45_ato.yaml"
+    built = build(load_scenario(path), path.parent)
+    fly(built.inputs)
+    return float(built.t_s[-1]) / best_of(repeat, lambda: fly(built.inputs))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--basilisk-python", default=os.environ.get("BSK_PYTHON"))
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args()
+    os.environ["ADCS_VERIFY_RESULT_CACHE"] = "off"  # fly every time, as the user without a cache hit waits
+    command = [sys.executable, "-m", "verify.cli", str(ROOT / "scenarios" / "canx45_slew90.yaml")]
+    ours_s = median_process_s(command, args.repeat)
+    rate = ato_flight_rate(args.repeat)
+    print(f"1. time to verdict, warm:   adcs-verify canx45_slew90 {ours_s:.2f} s (median of {args.repeat})")
+    print(f"2. full-model ATO flight:   {rate:,.0f} sim-s per wall-s")
+    if not args.basilisk_python:
+        print("Basilisk: not measured (give --basilisk-python or $BSK_PYTHON; see benchmarks/basilisk_cases.py)")
+        return
+    theirs_s = median_process_s([args.basilisk_python, str(CASES), "slew"], args.repeat)
+    orbit = min((basilisk(args.basilisk_python, "orbit") for _ in range(max(1, args.repeat // 2))),
+                key=lambda r: r["flight_wall_s"])
+    theirs_rate = orbit["sim_s"] / orbit["flight_wall_s"]
+    one_orbit = basilisk(args.basilisk_python, "orbit", "--duration-s", str(ONE_ORBIT_S))
+    campaign_s = 1000 * one_orbit["flight_wall_s"] / (os.cpu_count() or 1)
+    print(f"\n{'what':<36} {'adcs-verify':>12} {'Basilisk':>12} {'ratio':>8}  target")
+    print(f"{'1. warm command vs whole process':<36} {ours_s:>11.2f}s {theirs_s:>11.2f}s {ours_s / theirs_s:>7.2f}x  <= 0.5x")
+    print(f"{'2. ATO flight, sim-s per wall-s':<36} {rate:>12,.0f} {theirs_rate:>12,.0f} {rate / theirs_rate:>7.1f}x  >= 20x")
+    print(f"{'3. 1,000 one-orbit flights (est.)':<36} {'see bench_monte_carlo':>12} {campaign_s:>11.0f}s")
+    print(f"(Basilisk's orbit ended at |sigma_BR| {orbit['final_sigma_br']:.1e}: the set-up converged)")
+
+
+if __name__ == "__main__":
+    main()
