@@ -7,6 +7,7 @@ adcs-verify falsify SCENARIO.yaml --requirement ID [--budget N] [--seed N] [--ou
 adcs-verify sensitivity SCENARIO.yaml --requirement ID [--method sobol|morris] --budget N --out DIR [--seed N]
 [--workers N | --scheduler ADDRESS] [--report FILE.html] (verify.sensitivity, docs/robustness.md)
 adcs-verify compare A B [--tolerances FILE.yaml] [--signals NAME,...] [--out DIR] (verify.gates.compare)
+adcs-verify calibrate KIND [DATA.csv] [--out FRAGMENT.yaml] [--report DIR] (verify.calibrate, docs/calibration.md)
 
 Exit codes: 0 every requirement passes; 1 any fail, untested or error, or (--baseline) any
 margin regressed; 2 bad input (usage,
@@ -45,6 +46,8 @@ COMMANDS = {
                 "requirement and write the minimal counterexample (docs/robustness.md)"),
     "sensitivity": ("verify.sensitivity", "sensitivity_main", "which dispersed parameters drive one requirement, and how "
                     "much of it is noise: Sobol or Morris indices (SALib; docs/robustness.md)"),
+    "calibrate": ("verify.calibrate", "calibrate_main", "fit a sensor's or a wheel's parameters from bench data into a "
+                  "scenario fragment with 1-sigma and covariance (docs/calibration.md)"),
     "compare": ("verify.gates.compare", "main", "back-to-back equivalence of two recordings: signals.npz, run "
                 "directories or telemetry CSV (docs/ci)"),
 }

@@ -20,6 +20,7 @@ from typing import Callable
 from adcs.core.loader import FieldError, Marks, load_yaml, locate, validate
 from adcs.fly.build import BuiltScenario, build
 from adcs.fly.run import preview_signals
+from adcs.scenario.calibration_files import validate_with_calibrations
 from adcs.scenario.schema import Scenario
 from verify import preflight
 from verify.campaign import Draws, draws_of
@@ -48,7 +49,7 @@ def prepare(path: Path, seed: int | None = None, members: int = 1, member: int |
     requirements against what it will record: everything short of flying. Raises ConfigError
     naming file, line and field."""
     data, marks = load_yaml(path)
-    scenario = validate(Scenario, data, marks, path)
+    scenario, data, _ = validate_with_calibrations(Scenario, data, marks, path)
     run_seed = scenario.simulation.seed if seed is None else seed
     selected = select_requirements(path, scenario, marks)
     try:

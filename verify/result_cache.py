@@ -42,6 +42,7 @@ import adcs
 import verify
 from adcs.core.jit_cache import source_fingerprint, tree_fingerprint
 from adcs.fly.run import file_sha256
+from adcs.scenario.calibration_files import calibration_files
 from verify.output import write_with
 from verify.verdicts import BatchVerdict, Verdict
 
@@ -68,6 +69,7 @@ def named_files(scenario_path: Path, scenario) -> dict[str, Path]:
     csv_name = getattr(scenario.flight_software.controller, "csv", None)
     if csv_name:
         files[csv_name] = (base / csv_name).resolve()
+    files.update(calibration_files(scenario_path))
     orbit = getattr(scenario.environment, "orbit", None)
     if getattr(orbit, "tle_name", None):
         from adcs.environment.tle_catalog import CATALOGUE

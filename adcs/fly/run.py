@@ -9,13 +9,14 @@ import numpy as np
 
 import adcs
 from adcs.core.attitude import error_quaternion, principal_angle, quat_to_matrix, rotation_vector
-from adcs.core.loader import load_model
+from adcs.core.loader import load_yaml
 from adcs.core.signals import Channel, Event, Signals, pointing_error, target_change_events
 from adcs.fly.build import BuiltScenario, build
 from adcs.fly.simulation import fly
 from adcs.fsw.guidance import LAW_THRUST_MODIFIED, LAW_THRUST_ORIGINAL
 from adcs.fsw.modes import MODE_ACTIVE, MODE_NAMES
 from adcs.fsw.thrust_guidance import thrust_in_force
+from adcs.scenario.calibration_files import validate_with_calibrations
 from adcs.scenario.schema import Scenario
 from adcs.stages import STAGES, FlightRecord, allocate_record
 
@@ -24,8 +25,10 @@ DISTURBANCE_NAMES = ("gravity_gradient", "aero", "srp", "magnetic")
 
 
 def load_scenario(path: Path) -> Scenario:
-    """Validate a scenario YAML (raises adcs.core.loader.ConfigError naming file:line)."""
-    return load_model(path, Scenario)
+    """Validate a scenario YAML with the calibration fragments it takes in (raises
+    adcs.core.loader.ConfigError naming file:line; adcs.scenario.calibration_files)."""
+    data, marks = load_yaml(path)
+    return validate_with_calibrations(Scenario, data, marks, Path(path))[0]
 
 
 def file_sha256(path: Path) -> str:

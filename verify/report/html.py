@@ -247,7 +247,8 @@ def _value(value) -> str:
 def _parameter_rows(parameters: list[dict], *, flag: bool) -> list[str]:
     rows = []
     for p in parameters:
-        line = "default" if p.get("line") is None else str(p["line"])
+        line = (f'<code>{escape(p["source"])}</code>' if p.get("source") else
+                "default" if p.get("line") is None else str(p["line"]))
         mark = '<span class="flag">ASSUMPTION</span>' if p.get("assumption") else ""
         cells = f'<td><code>{escape(p["path"])}</code></td><td><code>{escape(_value(p["value"]))}</code></td><td class="num">{line}</td>'
         cells += (f"<td>{mark}</td>" if flag else "") + f'<td>{escape(p.get("comment") or "")}</td>'

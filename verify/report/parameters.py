@@ -9,7 +9,10 @@ after ``#`` on that line or, when there is none, the contiguous full-line commen
 above it; the file's header (a comment block starting on line 1) belongs to no key.
 ``assumption``: that comment contains ``ASSUMPTION``. A true sensor error the flight software
 is not told of (no ``believed_*`` stated: adcs.scenario.schema.SensorsSpec.uncalibrated) is an
-assumption too, its comment saying what the flight software assumes instead.
+assumption too, its comment saying what the flight software assumes instead. A value taken in
+from a calibration fragment (adcs.scenario.calibration_files) has ``source`` the fragment's
+path (relative to the scenario's directory where it lies below it) and ``line`` None; every
+other value has ``source`` None.
 """
 
 from __future__ import annotations
@@ -18,13 +21,15 @@ from pathlib import Path
 from typing import Any
 
 from adcs.core.loader import dotted_path, load_yaml  # the one dotted-path spelling (file:line: field:)
+from adcs.scenario.calibration_files import with_calibrations
 
 MARKER = "ASSUMPTION"
 
 
 def effective_parameters(scenario_model, scenario_path: Path) -> list[dict]:
-    """[{"path", "value", "assumption", "comment", "line"}] for every leaf, in schema order."""
-    _, marks = load_yaml(scenario_path)
+    """[{"path", "value", "assumption", "comment", "line", "source"}] for every leaf, in schema order."""
+    data, marks = load_yaml(scenario_path)
+    sources = with_calibrations(data, marks, scenario_path)[1]
     lines = Path(scenario_path).read_text(encoding="utf-8-sig").splitlines()
     uncalibrated = scenario_model.spacecraft.sensors.uncalibrated()
     rows = []
@@ -35,8 +40,20 @@ def effective_parameters(scenario_model, scenario_path: Path) -> list[dict]:
         comment = _comment(lines, line) if line else ""
         if path in uncalibrated:  # a true error the flight software is not told of
             comment = " ".join(filter(None, [f"{MARKER}: {uncalibrated[path]}.", comment]))
-        rows.append({"path": path, "value": value, "assumption": MARKER in comment, "comment": comment, "line": line})
+        source = _shown(sources[path], scenario_path) if path in sources else None
+        if source:
+            comment = " ".join(filter(None, [f"from calibration file {source}.", comment]))
+        rows.append({"path": path, "value": value, "assumption": MARKER in comment, "comment": comment, "line": line,
+                     "source": source})
     return rows
+
+
+def _shown(file: Path, scenario_path: Path) -> str:
+    """A fragment's path relative to the scenario's directory where it lies below it, else absolute."""
+    try:
+        return str(Path(file).relative_to(Path(scenario_path).resolve().parent))
+    except ValueError:
+        return str(file)
 
 
 def _leaves(value: Any, key: tuple):

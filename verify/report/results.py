@@ -10,7 +10,7 @@ are added, never renamed).
                              "members": [{"member", "verdict", "value", "margin", "margin_normalised", "note"}]}],
            "findings": {...} (verify.report.findings),
            "controller_design": text or null,
-           "parameters": [{"path", "value", "assumption", "comment", "line"}],
+           "parameters": [{"path", "value", "assumption", "comment", "line", "source" (calibration fragment or null)}],
            "member": K or null (--member K), "signals_members": [member numbers signals.npz holds],
            "member_parameters": [{"member", "values": {dispersed parameter path: value}}],
            "git": {"commit", "dirty"} of the scenario's repository, or null (verify.provenance),
