@@ -143,14 +143,14 @@ def _show(value) -> str:
 def _magnetometer(args) -> tuple[Fit, int]:
     columns = [Column(n, "count") for n in COUNTS] + [Column(n, "uT") for n in REF] + [Column("field_ut", "uT")]
     method = args.method or None
-    table = read_table(args.data, columns, [COUNTS + REF, COUNTS + ["field_ut"]], min_rows=6 if method != "many-point" else 12,
-                       what="magnetometer readings")
+    table = read_table(args.data, columns, [COUNTS + REF, COUNTS + ["field_ut"]], min_rows=6, what="magnetometer readings")
     method = method or ("vector" if table.has(*REF) else "many-point")
     needed = COUNTS + (["field_ut"] if method == "many-point" else REF)
     if not table.has(*needed):
         raise ConfigError(args.data, f"the {method} method needs the columns {', '.join(needed)}", line=1, column=1, field="<header>")
     if method == "many-point" and len(table) < 12:
-        raise ConfigError(args.data, f"{len(table)} rows; the many-point fit needs at least 12", line=1, column=1, field="<rows>")
+        raise ConfigError(args.data, f"{len(table)} rows of data; the many-point fit needs at least 12",
+                          line=int(table.lines[-1]) + 1, column=1, field="<rows>")
     counts = table.stack(*COUNTS)
     if method == "vector":
         return magnetometer.vector_fit(counts, table.stack(*REF)), EXIT_PASS

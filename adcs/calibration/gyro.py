@@ -3,10 +3,12 @@
 - :func:`static_statistics`: from a static record (no rotation), per axis the bias (mean) and
   the noise (standard deviation), the white noise corrected for the output's quantisation
   (sigma_w^2 = s_d^2 / 2 - lsb^2 / 12, s_d^2 the variance of successive differences, which the
-  rare on-off bias steps barely touch; lsb^2 / 12 the uniform rounding error; the estimate's
-  1-sigma sigma_w / sqrt(4 n) per axis for white noise), and the overlapping Allan deviation
+  rare on-off bias steps barely touch; lsb^2 / 12 the uniform rounding error; for white noise
+  Var(s_d^2 / 2) = 3 s_t^4 / n (successive differences share a sample), so pooled over the three
+  axes the estimate's 1-sigma is s_t^2 / (2 sigma_w sqrt(n)), s_t^2 = s_d^2 / 2), and the overlapping Allan deviation
   (allantools.oadev, octave-spaced tau). Read off it (IEEE Std 952-1997, annex C): the angle
-  random walk N = sigma(tau) sqrt(tau) on the tau^-1/2 slope (the median over tau <= 10 s), and
+  random walk N = sigma(tau) sqrt(tau) read at tau = 1 s on the tau^-1/2 slope (at the shortest tau
+  when that is longer; at longer tau the rare on-off bias steps already lift sigma), and
   the bias instability min sigma(tau) / 0.664 at the flat bottom, sqrt(2 ln 2 / pi) = 0.664.
   The schema's ``noise_std_deg_s`` (one figure for the three axes) is the axes' rms white noise.
 - :func:`filter_table`: every (N, ts) setting of the on-chip Bartlett filter with its response
@@ -46,18 +48,19 @@ def static_statistics(t_s: np.ndarray, rate_rad_s: np.ndarray, *, lsb_rad_s: flo
     n = len(t_s)
     bias = rate_rad_s.mean(axis=0)
     var = rate_rad_s.var(axis=0, ddof=1)
-    white_var = np.diff(rate_rad_s, axis=0).var(axis=0, ddof=1) / 2.0 - lsb_rad_s ** 2 / 12.0
+    total_var = np.diff(rate_rad_s, axis=0).var(axis=0, ddof=1) / 2.0
+    white_var = total_var - lsb_rad_s ** 2 / 12.0
     if np.any(white_var <= 0):
         raise NotConverged("the readings' spread is below the quantisation's: no white noise to measure")
     white = np.sqrt(white_var)
     noise = float(np.sqrt(np.mean(white_var)))
-    sigma_noise = noise / np.sqrt(4.0 * 3 * n)  # module docstring, three axes pooled
+    sigma_noise = float(np.mean(total_var)) / np.sqrt(n) / (2.0 * noise)  # module docstring, three axes pooled
     allan, arw, instability = {}, [], []
     for i, axis in enumerate("xyz"):
         taus, adev, _, _ = allantools.oadev(rate_rad_s[:, i] / DEG, rate=fs, data_type="freq", taus="octave")
         allan[axis] = (taus, adev)
-        short = taus <= 10.0
-        arw.append(float(np.median(adev[short] * np.sqrt(taus[short]))) if np.any(short) else float("nan"))
+        at = int(np.argmin(np.abs(taus - max(1.0, taus[0]))))
+        arw.append(float(adev[at] * np.sqrt(taus[at])))
         instability.append(float(np.min(adev)) / BIAS_INSTABILITY_FACTOR)
     values = {"noise_std_deg_s": noise / DEG}
     sigma = {"noise_std_deg_s": sigma_noise / DEG}

@@ -15,7 +15,8 @@ Three methods (reference section 4, "Calibration methods in the source"):
   over G, D' and the non-orthogonal part N = I + S (S symmetric, zero diagonal). |A^-1 v| = |v|
   for a rotation A, so a magnitude-only fit CANNOT OBSERVE the rotation: the rotation is held at
   the seed's (D = R_seed^T D'), and the result is no better than the seed there (the source's
-  remark on seeding from three-point values). It sees the gains (absolute scale only through
+  remark on seeding from three-point values). Nor can it see an axis's sign (g_i -> -g_i with
+  D'_i -> -D'_i leaves |b| unchanged): a fit that ends at a negative gain is refused. It sees the gains (absolute scale only through
   the stated |B|), the bias and any non-orthogonality (zero in this project's model: a check).
 - :func:`vector_fit`: the field vector known (a rig): least squares of the counts residual
   M - G A (b_s + D) over all nine parameters, seeded by the linear solution M = K b + k.
@@ -46,7 +47,8 @@ NOT_OBSERVABLE = {
     "three-point": ["second-order terms (theta D / |B|, about 3e-4 of the reading) are neglected; the field's direction "
                     "is only as good as the rig's (the source: about +-1 deg, limited by the compass)"],
     "many-point": ["a pure rotation of the sensor axes (|A^-1 v| = |v|): believed_misalignment_deg is the seed's, not fitted",
-                   "absolute scale beyond the stated |B|: the gains are only as good as the reference magnitude"],
+                   "absolute scale beyond the stated |B|: the gains are only as good as the reference magnitude",
+                   "each axis's sign (gain -g with bias -D fits as well): a fit ending at a negative gain is refused"],
     "vector": ["nothing of the model; the result is only as good as the reference field's direction and magnitude"],
 }
 
@@ -194,6 +196,9 @@ def many_point(counts: np.ndarray, field_t: np.ndarray, seed: MagnetometerEstima
     x0 = np.concatenate([np.ones(3), np.zeros(3), (rot @ seed.bias_t) / b0])
     sol = _solve(residual, x0, "many-point")
     g, n_mat, d_rot = unpack(sol.x)
+    if np.any(g <= 0.0):
+        raise NotConverged(f"the many-point fit converged to a mirror solution (gains {np.round(g * UT, 3).tolist()} "
+                           "counts/uT: an axis's sign is not observable from |B|); seed it closer to the truth")
     est = MagnetometerEstimate(g, seed.theta_rad, rot.T @ d_rot)
     cov9 = _covariance(sol, len(counts), scale)
     keep = [0, 1, 2, 6, 7, 8]  # gains and bias; the non-orthogonality has no schema key

@@ -136,7 +136,7 @@ def validate_with_calibrations(model_cls, data: dict, marks: Marks, scenario_pat
 def _relocated(problem: ConfigError, frag_marks: dict) -> ConfigError:
     for field, (file, marks, where) in frag_marks.items():
         if problem.field and (problem.field == field or problem.field.startswith(field + "[")):
-            line, column = marks.nearest(where) or (1, 1)
+            line, column = marks.of_field(where) or (1, 1)
             return ConfigError(file, f"{problem.message} (taken in as {problem.field})", line=line, column=column,
                                field=dotted_path(where))
     return problem
