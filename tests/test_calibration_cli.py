@@ -162,3 +162,42 @@ def test_the_cli_run_refuses_a_bad_fragment_with_exit_2(capsys, tmp_path):
     path = scenario_with(tmp_path, {"magnetometer": {"calibration_file": "absent.yaml"}})
     assert main([str(path)]) == 2
     assert "calibration fragment 'absent.yaml' not found" in capsys.readouterr().err
+
+
+def test_an_output_that_cannot_be_written_is_exit_2_before_fitting(capsys, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    code, _, err = run(capsys, "wheel", EXAMPLES / "wheel_coast_down.csv", "--report", blocker)
+    assert code == 2 and f"--report {blocker}: exists and is not a directory" in err
+    code, _, err = run(capsys, "wheel", EXAMPLES / "wheel_coast_down.csv", "--out", tmp_path)
+    assert code == 2 and "is a directory" in err
+
+
+def test_many_point_seeded_by_a_three_point_fragment_carries_its_misalignment(capsys, tmp_path):
+    seed = tmp_path / "three_point.yaml"
+    assert run(capsys, "magnetometer", EXAMPLES / "magnetometer_three_point.csv", "--method", "three-point", "--out", seed)[0] == 0
+    out = tmp_path / "many_point.yaml"
+    assert run(capsys, "magnetometer", EXAMPLES / "magnetometer_orbit.csv", "--seed", seed, "--out", out)[0] == 0
+    three, many = (yaml.safe_load(p.read_text()) for p in (seed, out))
+    assert many["values"]["believed_misalignment_deg"] == three["values"]["believed_misalignment_deg"]
+    assert many["uncertainty_1sigma"]["believed_misalignment_deg"] == three["uncertainty_1sigma"]["believed_misalignment_deg"]
+    truth = TRUTH["magnetometer"]["gain_counts_per_ut"]
+    assert np.max(np.abs(np.subtract(many["values"]["believed_gain_counts_per_ut"], truth))) < \
+        np.max(np.abs(np.subtract(three["values"]["believed_gain_counts_per_ut"], truth)))
+    del three["uncertainty_1sigma"]["believed_misalignment_deg"]
+    seed.write_text(yaml.safe_dump(three))
+    code, _, err = run(capsys, "magnetometer", EXAMPLES / "magnetometer_orbit.csv", "--seed", seed, "--out", out)
+    assert code == 2 and "must give the 1-sigma of believed_misalignment_deg" in err
+
+
+def test_a_counterexample_file_still_finds_the_fragments(tmp_path):
+    from verify.counterexample import values_data
+
+    (tmp_path / "scenarios" / "cal").mkdir(parents=True)
+    path = scenario_with(tmp_path, {"magnetometer": {"calibration_file": "cal/mag.yaml"},
+                                    "sun_sensors": {"fine": {"calibration_file": ["cal/a.yaml", "cal/b.yaml"]}}})
+    target = tmp_path / "elsewhere" / "counterexample.yaml"
+    data = values_data(path, {}, target, seed=1)
+    assert data["spacecraft"]["sensors"]["magnetometer"]["calibration_file"] == "../scenarios/cal/mag.yaml"
+    assert data["spacecraft"]["sensors"]["sun_sensors"]["fine"]["calibration_file"] == ["../scenarios/cal/a.yaml",
+                                                                                       "../scenarios/cal/b.yaml"]

@@ -131,7 +131,7 @@ def test_parameters_of_the_slew_give_line_comment_and_assumption():
     inertia = rows["spacecraft.inertia_kg_m2"]  # a matrix is one leaf; its comment is the block above
     assert inertia["line"] == 16 and inertia["assumption"] and len(inertia["value"]) == 3
     assert rows["spacecraft.wheels[0].axis_b"] == {"path": "spacecraft.wheels[0].axis_b", "value": [1.0, 0.0, 0.0],
-                                                   "assumption": False, "comment": "", "line": 22}
+                                                   "assumption": False, "comment": "", "line": 22, "source": None}
     assert rows["spacecraft.wheels[0].rotor_inertia_kg_m2"]["comment"] == "reference section 5"
     default = rows["spacecraft.wheels[0].friction_compensation"]  # not written in the file
     assert default["line"] is None and not default["assumption"] and default["comment"] == ""

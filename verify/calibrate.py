@@ -33,6 +33,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from adcs.calibration import bearing, gyro, magnetometer, sun_sensor, wheel
 from adcs.calibration.result import Fit, NotConverged
@@ -92,12 +93,13 @@ def calibrate_main(argv: list[str]) -> int:
 
 def _calibrate(args, command: str) -> int:
     problems = _usage(args)
-    for check, path, option in ((check_output_file, args.out, "--out"), (check_output_dir, args.report, "--report")):
-        if path is not None:
-            try:
-                check(path, option) if option == "--out" else check(path)
-            except OutputDirError as err:
-                problems.append(str(err))
+    checks = [lambda: check_output_file(args.out, "--out")] if args.out is not None else []
+    checks += [lambda: check_output_dir(args.report)] if args.report is not None else []
+    for check in checks:
+        try:
+            check()
+        except OutputDirError as err:
+            problems.append(str(err).replace("--out " + str(args.report), "--report " + str(args.report)))
     if problems:
         return bad_input(problems)
     if args.kind == "bearing-life":
@@ -175,10 +177,13 @@ def _magnetometer_seed(path: Path | None):
                               field="values")
         values = {k: fragment.values[k] for k in values}
         sigma, name = fragment.uncertainty_1sigma.get("believed_misalignment_deg"), f"{path} ({fragment.method})"
+        if sigma is None:
+            raise ConfigError(path, "a seed fragment must give the 1-sigma of believed_misalignment_deg (the many-point "
+                                    "fit carries it over)", line=1, column=1, field="uncertainty_1sigma")
     est = magnetometer.MagnetometerEstimate(np.asarray(values["believed_gain_counts_per_ut"], float) / to_si(1.0, "uT"),
                                             np.asarray(values["believed_misalignment_deg"], float) * DEG,
                                             np.asarray(values["believed_bias_ut"], float) * to_si(1.0, "uT"))
-    return est, name, sigma if sigma is not None else ([0.0, 0.0, 0.0] if path is not None else None)
+    return est, name, sigma
 
 
 def _sun_sensor(args) -> tuple[Fit, int]:
@@ -261,8 +266,6 @@ def _bearing_life(args) -> int:
     text = "\n".join(f"{k}: {v:.6g}" if isinstance(v, float) else f"{k}: {v}" for k, v in {**options, **result}.items())
     print(text)
     if args.out is not None:
-        import yaml
-
         write_bytes(args.out, yaml.safe_dump(doc, sort_keys=False).encode())
     return EXIT_PASS
 

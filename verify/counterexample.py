@@ -18,8 +18,8 @@ The file is the scenario file (``yaml.safe_load``: plain data, no code) in one o
 if the requirement does not fail, writes the ``pinned`` form and flies that. Both forms write
 the run seed as ``simulation.seed`` (the file flies with member 0's noise of that seed) and
 rewrite every path the scenario names so it resolves from the new file's directory
-(``requirements[*].file``, an open-loop controller's ``csv``: relative to the new file where
-possible, else absolute). A header comment says what the file reproduces, the command that
+(``requirements[*].file``, an open-loop controller's ``csv``, every ``calibration_file``
+fragment: relative to the new file where possible, else absolute). A header comment says what the file reproduces, the command that
 generated it and the margin. Written with ``yaml.safe_dump``; the original's comments and
 anchors are not kept (merged values are written out).
 """
@@ -31,6 +31,7 @@ from pathlib import Path
 
 import yaml
 
+from adcs.scenario.calibration_files import KEY as CALIBRATION_KEY, calibration_mappings
 from adcs.scenario.dispersions import path_text, with_values
 from verify.output import safe_name, write_bytes
 from verify.search_space import element_names, values_of
@@ -56,6 +57,12 @@ def _relocate_paths(data: dict, source_dir: Path, target_dir: Path) -> dict:
     controller = (data.get("flight_software") or {}).get("controller")
     if isinstance(controller, dict) and isinstance(controller.get("csv"), str):
         controller["csv"] = _relocated(controller["csv"], source_dir, target_dir)
+    for _, mapping in calibration_mappings(data):
+        names = mapping[CALIBRATION_KEY]
+        if isinstance(names, str):
+            mapping[CALIBRATION_KEY] = _relocated(names, source_dir, target_dir)
+        elif isinstance(names, list):
+            mapping[CALIBRATION_KEY] = [_relocated(n, source_dir, target_dir) if isinstance(n, str) else n for n in names]
     return data
 
 

@@ -34,7 +34,7 @@ import pydantic
 from adcs.core.loader import ConfigError, ConfigModel, FieldError, Marks, dotted_path, load_yaml, locate, validate
 
 __all__ = ["KEY", "Fragment", "Covariance", "with_calibrations", "validate_with_calibrations", "calibration_files",
-           "section_of"]
+           "calibration_mappings", "section_of"]
 
 KEY = "calibration_file"
 
@@ -70,17 +70,17 @@ def _files(value: Any, where: tuple) -> list[str]:
     return names
 
 
-def _walk(node: Any, path: tuple):
-    """(path, mapping) of every mapping holding the key, depth first."""
+def calibration_mappings(node: Any, path: tuple = ()):
+    """(path, mapping) of every mapping of ``node`` that holds a ``calibration_file`` key, depth first."""
     if isinstance(node, dict):
         if KEY in node:
             yield path, node
         for key, value in node.items():
             if key != KEY:
-                yield from _walk(value, (*path, key))
+                yield from calibration_mappings(value, (*path, key))
     elif isinstance(node, list):
         for i, item in enumerate(node):
-            yield from _walk(item, (*path, i))
+            yield from calibration_mappings(item, (*path, i))
 
 
 def _take_in(mapping: dict, path: tuple, scenario_path: Path, sources: dict, frag_marks: dict) -> None:
@@ -113,7 +113,7 @@ def with_calibrations(data: dict, marks: Marks, scenario_path: Path) -> tuple[di
     merged = copy.deepcopy(data)
     sources, frag_marks = {}, {}
     try:
-        for path, mapping in list(_walk(merged, ())):
+        for path, mapping in list(calibration_mappings(merged)):
             _take_in(mapping, path, Path(scenario_path), sources, frag_marks)
     except FieldError as err:
         raise locate(scenario_path, marks, err) from None
@@ -146,7 +146,7 @@ def calibration_files(scenario_path: Path) -> dict[str, Path]:
     """{name as the scenario writes it: path} of every fragment the scenario file takes in."""
     data, _ = load_yaml(scenario_path)
     found = {}
-    for path, mapping in _walk(data, ()):
+    for path, mapping in calibration_mappings(data):
         value = mapping[KEY]
         for name in [value] if isinstance(value, str) else value if isinstance(value, list) else []:
             if isinstance(name, str):
