@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from adcs.core.signals import Signals
 from adcs.fly.run import load_scenario, run_scenario
 from adcs.sensors.magnetometer import MAGNETOMETER_CHANNELS
 from verify.cli import main
@@ -29,7 +30,9 @@ def scenario(tmp_path, magnetometer: dict) -> Path:
 def test_fly_export_calibrate_recovers_the_scenarios_truth(tmp_path, capsys):
     assert {"mag_counts", "b_b_true", "mag_valid"} <= {c.name for c in MAGNETOMETER_CHANNELS}
     path = scenario(tmp_path, {**TRUTH, "available_fraction": 1.0})
-    _, signals = run_scenario(load_scenario(path), path)
+    _, flown = run_scenario(load_scenario(path), path)
+    flown.save(tmp_path / "signals.npz")  # what adcs-verify run --out writes
+    signals = Signals.load(tmp_path / "signals.npz")
     counts, field_b_t, valid = signals["mag_counts"][0], signals["b_b_true"][0], signals["mag_valid"][0] > 0
     data = tmp_path / "bench.csv"
     with open(data, "w", newline="") as handle:  # mounting identity: sensor axes = body axes

@@ -128,8 +128,10 @@ def _usage(args) -> list[str]:
         return [f"calibrate {args.kind} needs DATA.csv"]
     if args.kind == "bearing-life" and (args.preload_n is None) == (args.target_life_h is None):
         return ["calibrate bearing-life needs exactly one of --preload-n and --target-life-h"]
-    if args.method is not None and args.kind != "magnetometer":
-        return ["--method applies to calibrate magnetometer only"]
+    if (args.method is not None or args.seed is not None) and args.kind != "magnetometer":
+        return ["--method and --seed apply to calibrate magnetometer only"]
+    if args.report is not None and args.kind == "bearing-life":
+        return ["calibrate bearing-life fits nothing: --report does not apply (--out writes its result)"]
     return []
 
 
