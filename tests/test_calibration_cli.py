@@ -67,6 +67,7 @@ def write_csv(tmp_path, text: str) -> Path:
     ("counts_x,counts_y,counts_z,field_ut\n" + "1,2,3,40\n" * 5 + "1,2,x3,40\n" + "1,2,3,40\n" * 8,
      ":7:5: counts_z:", "expected a finite number, got 'x3'"),
     ("counts_x,counts_y,counts_z,field_ut\n" + "1,2,3,40\n" * 4 + "1,2,3\n", ":6:5: counts_z:", "expected 4 cells"),
+    ("counts_x,counts_y,counts_z,field_ut\n" + "1,2,3,40\n" * 4 + "1,2,3,40,7\n", ":6:10: <row>:", "got 5"),
     ("counts_x,counts_y,counts_z,field_ut\n" + "1,2,3,40\n" * 3, ":5:1: <rows>:", "3 rows of data; the fit needs at least 6"),
     ("counts_x,counts_y,counts_z,field_ut\n" + "1,2,3,40\n" * 8, ":10:1: <rows>:", "8 rows of data; the many-point fit needs at least 12"),
     ("counts_x,counts_y,countz,field_ut\n1,2,3,40\n", ":1:19: countz:", "unknown column 'countz'"),

@@ -101,10 +101,10 @@ def _check_header(path: Path, raw: list[str], header: list[str], units: dict, re
 
 
 def _parse_row(path: Path, line: int, row: list[str], header: list[str]) -> list[float]:
-    if len(row) != len(header):
+    if len(row) != len(header):  # at the first cell too many, else at the last one there is
+        cell = len(header) if len(row) > len(header) else len(row) - 1
         raise ConfigError(path, f"expected {len(header)} cells (as the header: {', '.join(header)}), got {len(row)}",
-                          line=line, column=_column_of(row, min(len(row), len(header)) - 1 if row else 0),
-                          field=header[min(len(row), len(header)) - 1])
+                          line=line, column=_column_of(row, cell), field=header[cell] if cell < len(header) else "<row>")
     parsed = []
     for cell, text in enumerate(row):
         try:
