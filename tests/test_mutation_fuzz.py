@@ -17,7 +17,9 @@ import os
 import re
 import subprocess
 import sys
+import zlib
 from pathlib import Path
+from unittest import mock
 
 import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
@@ -111,13 +113,22 @@ def lay_out(texts, where: Path) -> Path:
 
 
 LAST_ARGV: list[str] = []  # the in-process CLI's last arguments: which files that run read
+PLOTTED_ONE_IN = 4  # drawing a run's figures is nine tenths of an in-process example's time
 
 
 def main(argv):
     """verify.cli.main, remembering its arguments (the test functions' source stays as it was, so
-    hypothesis' derandomised examples stay the same)."""
+    hypothesis' derandomised examples stay the same). One accepted mutation in PLOTTED_ONE_IN,
+    chosen by a checksum of the files it flies (the same example draws on a replay), draws and
+    writes its figures; the others write every other artefact. The console-entry-point test
+    draws them all."""
     LAST_ARGV[:] = argv
-    return cli_main(argv)
+    scenario = next(Path(a) for a in argv if a.endswith(".yaml"))
+    plotted = zlib.crc32(scenario.read_bytes() + (scenario.parent.parent / "requirements" / "canx45.yaml").read_bytes())
+    with contextlib.ExitStack() as stack:
+        if plotted % PLOTTED_ONE_IN:
+            stack.enter_context(mock.patch("verify.report.figures.run_figures", lambda *args, **kwargs: {}))
+        return cli_main(argv)
 
 
 def files_read(out: Path) -> list[Path]:
