@@ -23,6 +23,14 @@ from adcs.fsw.control import CONTROL_CHANNELS, ControlRecord
 from adcs.fsw.ekf import SENSOR_GYRO, SENSOR_MAGNETOMETER, SENSOR_STAR_TRACKER, SENSOR_SUN
 from adcs.fsw.estimator import ESTIMATE_CHANNELS, EstimateRecord
 from adcs.fsw.guidance import TARGET_CHANNELS, TargetRecord
+from adcs.fsw.measurement import (
+    GYRO_RATE_CHANNELS,
+    MAGNETIC_FIELD_CHANNELS,
+    SUN_VECTOR_CHANNELS,
+    GyroRateRecord,
+    MagneticFieldRecord,
+    SunVectorRecord,
+)
 from adcs.fsw.modes import MODE_CHANNELS, ModeRecord
 from adcs.sensors.gyro import GYRO_CHANNELS, GyroRecord
 from adcs.sensors.magnetometer import MAGNETOMETER_CHANNELS, MagnetometerRecord
@@ -67,6 +75,14 @@ STAGES = {
                           fitted=lambda inputs: bool(inputs.star_tracker.enabled.any()), ekf_row=SENSOR_STAR_TRACKER),
     "sun_sensors": Stage(SunSensorRecord, SUN_SENSOR_CHANNELS, configured=lambda s: s.spacecraft.sensors.sun_sensors is not None,
                          fitted=lambda inputs: bool(inputs.sun_sensors.enabled), ekf_row=SENSOR_SUN),
+    # the flight software's processing of the raw outputs (adcs.fsw.measurement), recorded with its sensor
+    "gyro_rate": Stage(GyroRateRecord, GYRO_RATE_CHANNELS, configured=lambda s: s.spacecraft.sensors.gyro is not None,
+                       fitted=lambda inputs: bool(inputs.gyro.enabled.any())),
+    "magnetic_field": Stage(MagneticFieldRecord, MAGNETIC_FIELD_CHANNELS,
+                            configured=lambda s: s.spacecraft.sensors.magnetometer is not None,
+                            fitted=lambda inputs: bool(inputs.magnetometer.enabled.any())),
+    "sun_vector": Stage(SunVectorRecord, SUN_VECTOR_CHANNELS, configured=lambda s: s.spacecraft.sensors.sun_sensors is not None,
+                        fitted=lambda inputs: bool(inputs.sun_sensors.enabled)),
     "magnetorquers": Stage(MagnetorquerRecord, MAGNETORQUER_CHANNELS, configured=lambda s: s.spacecraft.magnetorquers is not None,
                            fitted=lambda inputs: bool(inputs.magnetorquers.enabled)),
     "modes": Stage(ModeRecord, MODE_CHANNELS),

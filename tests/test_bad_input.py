@@ -100,6 +100,31 @@ CASES = {
     "cascade naming a sensor not fitted": (
         ORBIT, "    update: cascaded\n", "    update: cascaded\n    cascade_order: [gyro, star_tracker]\n",
         "flight_software.estimator.cascade_order[1]", "'star_tracker' is not fitted", "cascade_order"),
+    "belief of the wrong shape": (
+        ORBIT, "believed_bias_ut: [1.0, -1.0, 0.5]", "believed_bias_ut: [1.0, -1.0]",
+        "spacecraft.sensors.magnetometer.believed_bias_ut[2]", "too few items", None),
+    "belief in the wrong unit (nT for uT)": (
+        ORBIT, "believed_bias_ut: [1.0, -1.0, 0.5]", "believed_bias_ut: [1000.0, -1000.0, 500.0]",
+        "spacecraft.sensors.magnetometer.believed_bias_ut", "+-100 uT", None),
+    "belief in the wrong unit (counts per tesla)": (
+        ORBIT, "believed_bias_ut: [1.0, -1.0, 0.5]", "believed_bias_ut: [1.0, -1.0, 0.5], believed_gain_counts_per_ut: [2.0e7, 2.0e7, 1.0e7]",
+        "spacecraft.sensors.magnetometer.believed_gain_counts_per_ut", "counts per uT", None),
+    "sun-sensor gap belief in metres": (
+        ORBIT, "    sun_sensors: {}\n", "    sun_sensors: {fine: {believed_gap_mm: 0.001}}\n",
+        "spacecraft.sensors.sun_sensors.fine.believed_gap_mm", "in metres", None),
+    "belief for a magnetometer not fitted": (
+        ORBIT, "magnetometer: {believed_misalignment_deg", "magnetometer: {enabled: false, believed_misalignment_deg",
+        "spacecraft.sensors.magnetometer.believed_misalignment_deg", "not fitted", None),
+    "gyro belief for gyros not fitted": (
+        ORBIT, "    gyro: {}", "    gyro: {enabled: false, believed_scale_factor_error: [0.01, 0.01, 0.01]}",
+        "spacecraft.sensors.gyro.believed_scale_factor_error", "not fitted", None),
+    "gyro scale-factor belief in percent": (
+        ORBIT, "    gyro: {}", "    gyro: {believed_scale_factor_error: [1.0, 1.0, 1.0]}",
+        "spacecraft.sensors.gyro.believed_scale_factor_error", "[-0.5, 0.5]", None),
+    "a dispersed belief": (
+        ORBIT, "\nrequirements:\n",
+        "\ndispersions:\n  - {parameter: spacecraft.sensors.magnetometer.believed_bias_ut, distribution: normal, sigma: 1.0}\nrequirements:\n",
+        "dispersions[0].parameter", "moves the truth only", "believed_bias_ut, distribution"),
     "nan EKF sigma": (
         ORBIT, "    update: cascaded\n", "    update: cascaded\n    measurement_sigma: {magnetometer_deg: .nan}\n",
         "flight_software.estimator.measurement_sigma.magnetometer_deg", "finite", "measurement_sigma"),

@@ -22,10 +22,10 @@ from adcs.scenario.schema import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ("canx45_ato.yaml", "brite_observe.yaml")
-#: FlightInputs fields that are the flight software's own, and the sensors' belief tables
-FSW_FIELDS = ("estimator", "targets", "controller", "momentum_law", "modes")
-BELIEF_TABLES = {"magnetometer": ("believed_misalignment_inv", "believed_gain_counts_per_t", "believed_bias_t"),
-                 "sun_sensors": ("believed_gap_m", "believed_pixel_pitch_m", "believed_origin_m")}
+#: FlightInputs fields that are the flight software's own: its models, designs, schedules and its
+#: conversions of the sensors' raw outputs (the believed calibration tables, adcs.fsw.measurement)
+FSW_FIELDS = ("estimator", "targets", "controller", "momentum_law", "modes", "gyro_calibration",
+              "magnetometer_calibration", "sun_calibration")
 
 
 def truth_paths(node, prefix: tuple) -> list[tuple]:
@@ -54,8 +54,6 @@ def flight_software_inputs(inputs) -> list[tuple[str, np.ndarray]]:
     out = []
     for field in FSW_FIELDS:
         out += _flatten(field, getattr(inputs, field))
-    for sensor, names in BELIEF_TABLES.items():
-        out += [(f"{sensor}.{n}", np.asarray(getattr(getattr(inputs, sensor), n))) for n in names]
     return out
 
 
@@ -89,10 +87,13 @@ def _nominal_inputs(name: str) -> list[tuple[str, np.ndarray]]:
     return flight_software_inputs(build(nominal, file.parent, members=[nominal]).inputs)
 
 
-def _differing(name: str, member) -> list[str]:
+def _differing(name: str, member, as_nominal: bool = False) -> list[str]:
+    """Flight-software inputs that differ from the nominal's when ``member`` flies as a member
+    of the nominal's batch (a dispersed truth), or, ``as_nominal``, as a scenario of its own (a
+    belief is the nominal scenario's: dispersions never move one)."""
     file, _, _, nominal, _ = LOADED[name]
     a = _nominal_inputs(name)
-    b = flight_software_inputs(build(nominal, file.parent, members=[member]).inputs)
+    b = flight_software_inputs(build(member if as_nominal else nominal, file.parent, members=[member]).inputs)
     return [n for (n, x), (_, y) in zip(a, b) if x.shape != y.shape or not np.array_equal(x, y, equal_nan=True)]
 
 
@@ -114,24 +115,24 @@ def test_no_truth_parameter_reaches_the_flight_software(name, step):
     assert not leaks, f"truth reaches the flight software: {leaks}"
 
 
-@pytest.mark.parametrize("belief, table", [
-    ({"believed_misalignment_deg": [1.0, 0.0, 0.0]}, "magnetometer.believed_misalignment_inv"),
-    ({"believed_bias_ut": [0.0, 2.0, 0.0]}, "magnetometer.believed_bias_t"),
-    ({"believed_gain_counts_per_ut": [21.0, 20.0, 10.0]}, "magnetometer.believed_gain_counts_per_t"),
+@pytest.mark.parametrize("sensor, belief, table", [
+    ("magnetometer", {"believed_misalignment_deg": [1.0, 0.0, 0.0]}, "magnetometer_calibration.misalignment_inv"),
+    ("magnetometer", {"believed_bias_ut": [0.0, 2.0, 0.0]}, "magnetometer_calibration.bias_t"),
+    ("magnetometer", {"believed_gain_counts_per_ut": [21.0, 20.0, 10.0]}, "magnetometer_calibration.gain_counts_per_t"),
+    ("gyro", {"believed_scale_factor_error": [0.01, 0.0, -0.01]}, "gyro_calibration.scale_factor"),
+    ("sun_sensors.fine", {"believed_gap_mm": 0.95}, "sun_calibration.gap_m"),
 ])
-def test_a_stated_belief_changes_the_flight_softwares_tables_and_nothing_of_the_truth(belief, table):
+def test_a_stated_belief_changes_the_flight_softwares_tables_and_nothing_of_the_truth(sensor, belief, table):
     file, raw, marks, nominal, _ = LOADED["canx45_ato.yaml"]
-    data = with_values(raw, {f"spacecraft.sensors.magnetometer.{k}": v for k, v in belief.items()})
+    data = with_values(raw, {f"spacecraft.sensors.{sensor}.{k}": v for k, v in belief.items()})
     stated = validate(Scenario, data, marks, file)
-    assert _differing("canx45_ato.yaml", stated) == [table]
+    assert _differing("canx45_ato.yaml", stated, as_nominal=True) == [table]
+    assert _differing("canx45_ato.yaml", stated) == []  # a member's belief is not flown: the nominal's is
     truth = build(nominal, file.parent).inputs
     other = build(stated, file.parent).inputs
-    for field in ("plant", "drive", "gyro", "star_tracker", "magnetorquers", "x0"):
+    for field in ("plant", "drive", "gyro", "magnetometer", "star_tracker", "sun_sensors", "magnetorquers", "x0"):
         for (n, x), (_, y) in zip(_flatten(field, getattr(truth, field)), _flatten(field, getattr(other, field))):
             assert np.array_equal(x, y), n
-    for n in truth.magnetometer._fields:
-        if not n.startswith("believed_"):
-            assert np.array_equal(getattr(truth.magnetometer, n), getattr(other.magnetometer, n)), n
 
 
 def test_a_true_error_with_no_stated_belief_is_an_assumption_in_the_report(tmp_path):
@@ -154,3 +155,16 @@ def test_a_true_error_with_no_stated_belief_is_an_assumption_in_the_report(tmp_p
     stated = {r["path"]: r for r in effective_parameters(LOADED["canx45_ato.yaml"][3], file)}
     assert "flies uncalibrated" not in stated["spacecraft.sensors.magnetometer.misalignment_deg"]["comment"]
     assert "flies uncalibrated" in stated["spacecraft.sensors.gyro.scale_factor_error"]["comment"]
+
+
+def test_without_gyros_the_filter_has_no_bias_states_by_default():
+    """BRITE flies no gyros: with estimate_gyro_bias left at its default the filter carries no
+    bias states (nothing to estimate); stated true, the scenario is refused at the key."""
+    file, raw, marks, _, _ = LOADED["brite_observe.yaml"]
+    data = with_values(raw, {})
+    data["flight_software"]["estimator"].pop("estimate_gyro_bias")
+    estimator = build(validate(Scenario, data, marks, file), file.parent).inputs.estimator
+    assert not estimator.bias_on and not estimator.p0[0, 6:, 6:].any()
+    data["flight_software"]["estimator"]["estimate_gyro_bias"] = True
+    with pytest.raises(ConfigError, match="estimate_gyro_bias.*'gyro' is not fitted"):
+        validate(Scenario, data, marks, file)

@@ -12,7 +12,8 @@ from adcs.stages import OPTIONAL_STAGES, STAGES, FlightRecord, recorded_stages
 def test_the_record_tuple_and_the_recorded_stages_follow_the_table():
     assert FlightRecord._fields == tuple(STAGES)
     assert [FlightRecord.__annotations__[name] for name in STAGES] == [s.record for s in STAGES.values()]
-    assert set(OPTIONAL_STAGES) == {"environment", "gyro", "magnetometer", "star_tracker", "sun_sensors", "magnetorquers"}
+    assert set(OPTIONAL_STAGES) == {"environment", "gyro", "magnetometer", "star_tracker", "sun_sensors", "gyro_rate",
+                                    "magnetic_field", "sun_vector", "magnetorquers"}
     assert recorded_stages(set()) == set(STAGES) - set(OPTIONAL_STAGES)
     assert recorded_stages({"gyro"}) == set(STAGES) - set(OPTIONAL_STAGES) | {"gyro"}
 

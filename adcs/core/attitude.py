@@ -37,6 +37,7 @@ __all__ = [
     "matrix_to_quat_shepperd",
     "quat_from_axis_angle",
     "quat_to_axis_angle",
+    "rotation_vector_matrix",
     "error_quaternion",
     "principal_angle",
     "attitude_angle_between",
@@ -333,6 +334,16 @@ def quat_to_axis_angle(q):
     angle = 2.0 * np.arctan2(ne, q[..., 3])
     safe = np.where(ne[..., None] > 0.0, e / np.where(ne > 0.0, ne, 1.0)[..., None], [1.0, 0.0, 0.0])
     return safe, angle
+
+
+def rotation_vector_matrix(theta_rad):
+    """C (3, 3) of the rotation by the rotation vector theta (rad): the passive rotation about
+    theta / |theta| by |theta|; identity for theta = 0."""
+    theta = np.asarray(theta_rad, dtype=np.float64)
+    angle = float(np.linalg.norm(theta))
+    if angle == 0.0:
+        return np.eye(3)
+    return quat_to_matrix(quat_from_axis_angle(theta, angle))
 
 
 def rotation_vector(q):

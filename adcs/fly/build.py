@@ -45,6 +45,11 @@ from adcs.fsw.control import controller_from_config
 from adcs.fsw.design import ControllerDesign
 from adcs.fsw.estimator import estimator_from_config
 from adcs.fsw.guidance import GuidanceBuild, target_law_from_config
+from adcs.fsw.measurement import (
+    gyro_calibration_from_config,
+    magnetometer_calibration_from_config,
+    sun_calibration_from_config,
+)
 from adcs.fsw.modes import modes_from_config
 from adcs.fsw.momentum import momentum_law_from_config
 from adcs.fsw.thrust_guidance import add_firings
@@ -52,7 +57,7 @@ from adcs.scenario.schema import Scenario
 from adcs.sensors.gyro import gyro_from_config
 from adcs.sensors.magnetometer import magnetometer_from_config
 from adcs.sensors.star_tracker import star_tracker_from_config
-from adcs.sensors.sun_sensors import albedo_from_config, sun_sensors_from_config
+from adcs.sensors.sun_sensors import FACE_SENSOR_AXES_B, albedo_from_config, sun_sensors_from_config
 
 
 @dataclass(frozen=True)
@@ -148,6 +153,7 @@ class _Shared:
     one: RigidBodyWheels  # the nominal plant, for the designs
     wheels: list  # the nominal wheels (WheelSpec): the flight software's model of their torque loops
     q_initial: np.ndarray  # the nominal initial attitude: where the filter's first estimate starts from
+    sensors: object  # the nominal sensors (SensorsSpec): their beliefs and design geometry, the flight software's conversions
     bias_momentum_b: np.ndarray
     timeline: EnvironmentTimeline | None
     env: object
@@ -171,8 +177,8 @@ def _shared(scenario: Scenario) -> _Shared:
     timeline, env, albedo = _shared_environment(scenario, t_s, rows)
     disturbances = (no_disturbances(one.inertia_b) if scenario.environment is None
                     else disturbance_params_from_config(scenario.environment.disturbances, one.inertia_b))
-    return _Shared(timing, t_s, rows, one, craft.wheels, scenario.initial.attitude.as_quaternion(), (one.rotor_inertia * bias_speed) @ one.wheel_axes_b, timeline, env, albedo,
-                   disturbances)
+    return _Shared(timing, t_s, rows, one, craft.wheels, scenario.initial.attitude.as_quaternion(), craft.sensors,
+                   (one.rotor_inertia * bias_speed) @ one.wheel_axes_b, timeline, env, albedo, disturbances)
 
 
 def _guidance_inputs(scenario: Scenario):
@@ -218,6 +224,9 @@ def _member_inputs(scenario: Scenario, ctx: _Shared, scenario_dir: Path, keys: n
         magnetorquers=magnetorquers_from_config(craft.magnetorquers, n),
         momentum_law=momentum_law_from_config(fsw.magnetorquer_law, one, ctx.bias_momentum_b, n, fsw.detumble_gain_a_m2_s_per_t),
         modes=modes_from_config(fsw.modes),
+        gyro_calibration=gyro_calibration_from_config(ctx.sensors.gyro, n),  # beliefs and design, from the nominal
+        magnetometer_calibration=magnetometer_calibration_from_config(ctx.sensors.magnetometer, n),
+        sun_calibration=sun_calibration_from_config(ctx.sensors.sun_sensors, FACE_SENSOR_AXES_B, n),
     )
     return inputs, guidance, design
 

@@ -7,6 +7,7 @@ the package of its model:
 
     1. truth: record the plant state at t_k                                  (adcs.dynamics)
     2. flight software, from its own belief only:
+         measure   -> rate, field, sun vector from the raw outputs          (adcs.fsw.measurement)
          estimate  -> q_bi_est, omega_b_est  (``truth``: the plant state)   (adcs.fsw.estimator)
          target    -> q_ti from the schedule                                (adcs.fsw.guidance)
          control   -> q_bt, u_b, wheel torque commands                      (adcs.fsw.control)
@@ -62,6 +63,14 @@ from adcs.fsw.control import ControllerParams, control_into
 from adcs.fsw.ekf import SENSOR_GYRO, SENSOR_MAGNETOMETER, SENSOR_STAR_TRACKER, SENSOR_SUN, workspace as ekf_workspace
 from adcs.fsw.estimator import EstimatorParams, estimate_into
 from adcs.fsw.guidance import TargetParams, target_into, target_workspace
+from adcs.fsw.measurement import (
+    GyroCalibration,
+    MagnetometerCalibration,
+    SunCalibration,
+    gyro_rate_into,
+    magnetometer_field_into,
+    sun_vector_into,
+)
 from adcs.fsw.modes import MODE_ACTIVE, MODE_DETUMBLE, ModeSchedule, mode_at
 from adcs.fsw.momentum import MomentumLawParams, momentum_law_into
 from adcs.sensors.gyro import GyroParams, gyro_measure_into
@@ -99,6 +108,9 @@ class FlightInputs(NamedTuple):
     magnetorquers: MagnetorquerParams
     momentum_law: MomentumLawParams
     modes: ModeSchedule
+    gyro_calibration: GyroCalibration  # the flight software's conversions of the raw outputs (adcs.fsw.measurement)
+    magnetometer_calibration: MagnetometerCalibration
+    sun_calibration: SunCalibration
 
     def active_stages(self) -> set[str]:
         """Stages that record (:func:`recorded_stages`)."""
@@ -152,10 +164,10 @@ def initial_state(inputs: FlightInputs) -> FlightState:
 @njit(cache=True, error_model="numpy")
 def fly_member_kernel(b, k0, k1, timing, member_keys, x0, plant, drive, estimator, targets, controller, external, environment,
                 disturbances, gyro, magnetometer, star_tracker, sun_sensors, albedo, magnetorquers, momentum_law, modes,
-                state, truth_rec, estimate_rec, target_rec, control_rec, wheels_rec, loads_rec, environment_rec, gyro_rec,
-                magnetometer_rec, star_tracker_rec, sun_sensors_rec, magnetorquers_rec, modes_rec):
-    """Frames k0 <= k < k1 of member b from ``state`` (advanced in place), frame k at row j = k - k0
-    (adcs.fly.segments): truth, sensors, flight software, plant substeps (module docstring)."""
+                gyro_calibration, magnetometer_calibration, sun_calibration, state, truth_rec, estimate_rec, target_rec, control_rec,
+                wheels_rec, loads_rec, environment_rec, gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec,
+                gyro_rate_rec, magnetic_field_rec, sun_vector_rec, magnetorquers_rec, modes_rec):
+    """Frames k0 <= k < k1 of member b from ``state`` (advanced in place), frame k at row j = k - k0 (adcs.fly.segments)."""
     plant_b, drive_b, disturbances_b = _member_models(plant, drive, disturbances, b)
     x, omega_prev, integral, q_prev, lag_state, fsw_lag, tau_cmd_prev, wheel_prev, law_memory, ekf_work = _member_state(state, b)
     q_hold, q_bi_est, omega_b_est, q_ti, q_bt, u_b, omega_t_t, m_cmd, dipole, tau_cmd, target_work = _fsw_workspace(x0, b)
@@ -166,9 +178,7 @@ def fly_member_kernel(b, k0, k1, timing, member_keys, x0, plant, drive, estimato
     key, dt, env, mtq_torque = member_keys[b], timing.frame_s / timing.n_sub, environment, magnetorquers_rec.torque_mtq_b
     for k in range(k0, k1):
         j, t_k = k - k0, k * timing.frame_s
-        truth_rec.omega_b[b, j] = x[0:3]
-        truth_rec.q_bi[b, j] = x[3:7]
-        truth_rec.wheel_speed[b, j] = x[7:]
+        truth_rec.omega_b[b, j], truth_rec.q_bi[b, j], truth_rec.wheel_speed[b, j] = x[0:3], x[3:7], x[7:]
         wheel_speed_reading_into(drive_b, key, k, x[7:], t_k, wheels_rec.wheel_speed_meas[b, j])
         if gyro_on:
             _rate_change(x, omega_prev, k, dt, omega_dot)
@@ -182,7 +192,8 @@ def fly_member_kernel(b, k0, k1, timing, member_keys, x0, plant, drive, estimato
                                      env.sunlit_fraction[j], albedo.u_i[j], albedo.e_w_m2[j], sun_sensors_rec)
         if gyro_on or mag_on or st_on or sun_sensors.enabled:
             _measurement_rows(gyro_on, mag_on, st_on, sun_sensors.enabled, b, j, env.b_i_t[j], env.sun_i[j], gyro_rec,
-                              magnetometer_rec, star_tracker_rec, sun_sensors_rec, z_meas, ref_i, meas_valid, bias_true)
+                              magnetometer_rec, star_tracker_rec, sun_sensors_rec, gyro_calibration, magnetometer_calibration,
+                              sun_calibration, gyro_rate_rec, magnetic_field_rec, sun_vector_rec, z_meas, ref_i, meas_valid, bias_true)
         estimate_into(estimator, b, k, j, timing.frame_s, x, bias_true, z_meas, ref_i, meas_valid, tau_cmd_prev, wheel_prev,
                       ekf_work, fsw_lag, fsw_torque_steps, q_bi_est, omega_b_est, estimate_rec)
         i_target = target_into(targets, b, t_k, i_target, q_hold, env.r_i_m[j], env.v_i_m_s[j], q_prev, q_ti, omega_t_t,
@@ -201,8 +212,8 @@ def fly_member_kernel(b, k0, k1, timing, member_keys, x0, plant, drive, estimato
         control_rec.torque_demand_b[b, j] = u_b
         control_rec.wheel_torque_cmd[b, j] = tau_cmd
         if magnetorquers.enabled:
-            _magnetorquer_law(magnetorquers, momentum_law, mag_on, mode, b, j, t_k, magnetometer_rec, wheels_rec,
-                              law_memory, m_cmd, dipole, magnetorquers_rec)
+            _magnetorquer_law(magnetorquers, momentum_law, mag_on, mode, b, j, t_k, magnetometer_rec, magnetic_field_rec,
+                              wheels_rec, law_memory, m_cmd, dipole, magnetorquers_rec)
         n_steps = 1 if k == timing.n_frames else timing.n_sub  # the last sample closes the run: one evaluation
         tau_sum[:] = 0.0
         for s in range(n_steps):
@@ -296,21 +307,26 @@ def _rate_change(x, omega_prev, k, dt, omega_dot):
 
 @njit(cache=True, inline="always")
 def _measurement_rows(gyro_on, mag_on, st_on, sun_on, b, j, b_i_t, sun_i, gyro_rec, magnetometer_rec, star_tracker_rec,
-                      sun_sensors_rec, z_meas, ref_i, meas_valid, bias_true):
-    """The estimator's view of the sensors at t_k: each fitted sensor's reading in its row of
-    z_meas (adcs.fsw.ekf sensor codes; directions unit), its on-board inertial reference in
-    ref_i and whether it is valid. A sensor not fitted keeps its row invalid."""
+                      sun_sensors_rec, gyro_calibration, magnetometer_calibration, sun_calibration, gyro_rate_rec,
+                      magnetic_field_rec, sun_vector_rec, z_meas, ref_i, meas_valid, bias_true):
+    """The estimator's view of the sensors at t_k: each fitted sensor's raw output converted by
+    the flight software (adcs.fsw.measurement) into its row of z_meas (adcs.fsw.ekf sensor
+    codes; directions unit), its on-board inertial reference in ref_i and whether it is valid.
+    A sensor not fitted keeps its row invalid."""
     if gyro_on:
+        gyro_rate_into(gyro_calibration, b, j, gyro_rec, gyro_rate_rec)
         meas_valid[SENSOR_GYRO] = gyro_rec.gyro_valid[b, j] != 0.0
-        z_meas[SENSOR_GYRO, 0:3] = gyro_rec.omega_b_meas[b, j]
+        z_meas[SENSOR_GYRO, 0:3] = gyro_rate_rec.omega_b_meas[b, j]
         bias_true[:] = gyro_rec.gyro_bias_b[b, j]
     if mag_on:
-        meas_valid[SENSOR_MAGNETOMETER] = (_unit_into(magnetometer_rec.b_b_meas[b, j], z_meas[SENSOR_MAGNETOMETER, 0:3])
+        magnetometer_field_into(magnetometer_calibration, b, j, magnetometer_rec, magnetic_field_rec)
+        meas_valid[SENSOR_MAGNETOMETER] = (_unit_into(magnetic_field_rec.b_b_meas[b, j], z_meas[SENSOR_MAGNETOMETER, 0:3])
                                            and magnetometer_rec.mag_valid[b, j] != 0.0)
         _unit_into(b_i_t, ref_i[SENSOR_MAGNETOMETER])
     if sun_on:
+        sun_vector_into(sun_calibration, b, j, sun_sensors_rec, sun_vector_rec)
         meas_valid[SENSOR_SUN] = sun_sensors_rec.sun_meas_valid[b, j] != 0.0
-        z_meas[SENSOR_SUN, 0:3] = sun_sensors_rec.sun_b_meas[b, j]
+        z_meas[SENSOR_SUN, 0:3] = sun_vector_rec.sun_b_meas[b, j]
         ref_i[SENSOR_SUN] = sun_i
     if st_on:
         meas_valid[SENSOR_STAR_TRACKER] = star_tracker_rec.st_valid[b, j] != 0.0
@@ -318,12 +334,12 @@ def _measurement_rows(gyro_on, mag_on, st_on, sun_on, b, j, b_i_t, sun_i, gyro_r
 
 
 @njit(cache=True, inline="always")
-def _magnetorquer_law(magnetorquers, momentum_law, mag_on, mode, b, j, t_k, magnetometer_rec, wheels_rec, law_memory,
-                      m_cmd, dipole, magnetorquers_rec):
+def _magnetorquer_law(magnetorquers, momentum_law, mag_on, mode, b, j, t_k, magnetometer_rec, magnetic_field_rec, wheels_rec,
+                      law_memory, m_cmd, dipole, magnetorquers_rec):
     """The magnetorquer law from the magnetometer and the tachometers (B-dot when detumbling,
     momentum dumping when active, no dipole when passive), within the dipole limits."""
     if mag_on:
-        momentum_law_into(momentum_law, mode == MODE_DETUMBLE, b, t_k, magnetometer_rec.b_b_meas[b, j],
+        momentum_law_into(momentum_law, mode == MODE_DETUMBLE, b, t_k, magnetic_field_rec.b_b_meas[b, j],
                           magnetometer_rec.mag_valid[b, j] != 0.0, wheels_rec.wheel_speed_meas[b, j], law_memory, m_cmd)
         if mode != MODE_ACTIVE and mode != MODE_DETUMBLE:  # passive: no dipole
             m_cmd[:] = 0.0
@@ -354,17 +370,19 @@ def _unit_into(v, out):
 @njit(cache=True, nogil=True, error_model="numpy")
 def fly_members_kernel(first, stop, k0, k1, timing, member_keys, x0, plant, drive, estimator, targets, controller, external,
                  environment, disturbances, gyro, magnetometer, star_tracker, sun_sensors, albedo, magnetorquers,
-                 momentum_law, modes, state, truth_rec, estimate_rec, target_rec, control_rec, wheels_rec, loads_rec,
-                 environment_rec, gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec, magnetorquers_rec,
+                 momentum_law, modes, gyro_calibration, magnetometer_calibration, sun_calibration, state, truth_rec,
+                 estimate_rec, target_rec, control_rec, wheels_rec, loads_rec, environment_rec, gyro_rec, magnetometer_rec,
+                 star_tracker_rec, sun_sensors_rec, gyro_rate_rec, magnetic_field_rec, sun_vector_rec, magnetorquers_rec,
                  modes_rec):
     """Members first <= b < stop. Bound by name (:func:`kernel_arguments`): a parameter per
     FlightInputs field, the state, and a record per stage (adcs.stages) as ``<stage>_rec``."""
     for b in range(first, stop):
         fly_member_kernel(b, k0, k1, timing, member_keys, x0, plant, drive, estimator, targets, controller, external,
                     environment, disturbances, gyro, magnetometer, star_tracker, sun_sensors, albedo, magnetorquers,
-                    momentum_law, modes, state, truth_rec, estimate_rec, target_rec, control_rec, wheels_rec, loads_rec,
-                    environment_rec, gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec, magnetorquers_rec,
-                    modes_rec)
+                    momentum_law, modes, gyro_calibration, magnetometer_calibration, sun_calibration, state, truth_rec,
+                    estimate_rec, target_rec, control_rec, wheels_rec, loads_rec, environment_rec, gyro_rec,
+                    magnetometer_rec, star_tracker_rec, sun_sensors_rec, gyro_rate_rec, magnetic_field_rec, sun_vector_rec,
+                    magnetorquers_rec, modes_rec)
 
 
 def kernel_arguments(inputs: FlightInputs, state: FlightState, record: FlightRecord) -> dict:

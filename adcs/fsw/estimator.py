@@ -160,7 +160,9 @@ class EkfConfig(ConfigModel):
     cascade_order: list[SensorName] | None = Field(
         None, description="order of the cascaded updates; absent: the reference's y order (magnetometer, sun "
                           "sensors, gyro, star tracker) of the sensors fitted")
-    estimate_gyro_bias: bool = Field(True, description="three gyro-bias states (a documented extension of [omega; q])")
+    estimate_gyro_bias: bool = Field(True, description="three gyro-bias states (a documented extension of [omega; q]); "
+                                     "the default applies only with gyros fitted (without them there is no bias to "
+                                     "estimate; stating true then is refused)")
     inertia_kg_m2: tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]] | None = Field(
         None, description="the flight software's inertia belief; absent: the spacecraft's")
     gyro_power_cycle_s: float | None = Field(
@@ -287,7 +289,7 @@ def estimator_from_config(flight_software, sensors, wheels, plant_one, q_initial
     if init.attitude_error is not None:
         q0 = quat_multiply(init.attitude_error.quaternion(), q0)
     x0 = np.concatenate([np.asarray(init.rate_deg_s) * DEG, q0, np.zeros(3)])
-    bias_on = bool(cfg_ekf.estimate_gyro_bias)
+    bias_on = bool(cfg_ekf.estimate_gyro_bias) and "gyro" in fitted  # no gyros: no bias states
     p0 = np.diag(np.concatenate([
         np.full(3, (init.rate_sigma_deg_s * DEG) ** 2), np.full(3, (init.attitude_sigma_deg * DEG) ** 2),
         np.full(3, (init.gyro_bias_sigma_deg_s * DEG) ** 2 if bias_on else 0.0),

@@ -60,8 +60,12 @@ class _Dispersion(Strict):
         if self.unit is not None and self.unit not in UNITS:
             raise FieldError(("unit",), f"unknown unit {self.unit!r}; expected \"%\" or one of {', '.join(u for u in UNITS if u != '%')}")
         for j, path in enumerate(self.paths):
+            where = ("parameter",) if isinstance(self.parameter, str) else ("parameter", j)
             if "[*]" in path and len(self.paths) > 1:
-                raise FieldError(("parameter", j), "paths that share one draw cannot use [*] (list them one by one)")
+                raise FieldError(where, "paths that share one draw cannot use [*] (list them one by one)")
+            if "believed_" in path:
+                raise FieldError(where, f"{path} is a belief of the flight software: a dispersion moves the truth only "
+                                        "(a calibration residual is the truth dispersed around the stated belief)")
         return self
 
 

@@ -1,13 +1,15 @@
 """Rate gyros (CanX-4&5): three Analog Devices ADIS16251, one per body axis, read once a frame.
 
-Reading of axis r at frame k, time t, in rad/s after the flight software's conversion of the
-output (deg/s, 0.00458 deg/s per LSB) with the nominal sensitivity (GNB ADCS reference section 4,
-"Rate gyros": gain, quantisation, saturation, white noise, constant in-run bias, on-off bias
-drawn anew every 3000 s):
+Output code of axis r at frame k, time t (GNB ADCS reference section 4, "Rate gyros": gain,
+quantisation, saturation, white noise, constant in-run bias, on-off bias drawn anew every 3000 s):
 
-    omega_meas = sat( quant( G_s (omega_f + b_inrun + b_onoff) + w ) )
+    n          = sat( floor( (G_s (omega_f + b_inrun + b_onoff) + w) / lsb + 1/2 ) )   counts
     omega_f    = omega_b - D domega_b/dt,       D = (N - 1) ts      (on-chip Bartlett filter)
-    quant(x)   = lsb floor(x / lsb + 1/2),      sat(x) = clip(x, -range, +range)
+    sat(n)     = clip(n, -n_max, +n_max),       n_max = floor(range / lsb)  (the largest code in range)
+
+The flight software (adcs.fsw.measurement) turns the code into a rate with the datasheet's
+sensitivity and the scale factor it believes (:meth:`GyroConfig.belief`): omega_meas = lsb_ds n /
+G_bel, G_bel = 1 + believed_scale_factor_error (stated, else 0: no correction).
 
 G_s = 1 + scale_factor_error; w white, std 0.0064 deg/s (measured at the filtered output);
 b_inrun ~ N(0, 0.07 deg/s) constant over the run; b_onoff ~ N(0, 0.025 deg/s) held for
@@ -41,12 +43,12 @@ from pydantic import Field, field_validator, model_validator
 
 from adcs.core.batching import batched
 from adcs.core.channels import ChannelSpec
-from adcs.core.loader import ConfigModel
+from adcs.core.loader import ConfigModel, FieldError
 from adcs.core.noise import normal
 from adcs.core.units import DEG, MILLI
 
 __all__ = [
-    "STREAM", "GyroConfig", "GyroParams", "GyroRecord", "GYRO_CHANNELS", "gyro_from_config", "gyro_measure_into",
+    "STREAM", "GyroConfig", "GyroParams", "GyroRecord", "GYRO_CHANNELS", "gyro_from_config", "gyro_measure_into", "IDEAL", "uncalibrated",
     "bartlett_taps", "bartlett_response", "bartlett_group_delay_s",
 ]
 
@@ -111,7 +113,11 @@ class GyroConfig(ConfigModel):
         description="G_s - 1 per axis. ASSUMPTION: 1 %, a round figure for the gain error the reference says "
                     "exists ('linear but not 1:1', to be calibrated before flight) without giving a value; "
                     "0 models a perfect calibration.")
-    lsb_deg_s: float = Field(default=0.00458, gt=0.0, description="Sensitivity, one LSB (reference).")
+    believed_scale_factor_error: Vector3 | None = Field(
+        default=None,
+        description="G_s - 1 the flight software corrects for (a calibration's result); null: none (it assumes 0).")
+    lsb_deg_s: float = Field(default=0.00458, gt=0.0, description="Sensitivity, one LSB (reference; the flight "
+                             "software converts with the datasheet's 0.00458).")
     range_deg_s: float = Field(default=20.0, gt=0.0, description="Measurement range +-range (reference).")
     bartlett_n: int = Field(
         default=32, ge=2, le=128, description="Bartlett filter length N = 2^M, M = 1..7 (reference: N = 32 chosen).")
@@ -136,10 +142,10 @@ class GyroConfig(ConfigModel):
                              "(2 to 6 steps of 1.953125 ms)")
         return v
 
-    @field_validator("scale_factor_error")
+    @field_validator("scale_factor_error", "believed_scale_factor_error")
     @classmethod
-    def _gain_positive(cls, v: Vector3) -> Vector3:
-        if not all(-0.5 <= e <= 0.5 for e in v):
+    def _gain_positive(cls, v: Vector3 | None) -> Vector3 | None:
+        if v is not None and not all(-0.5 <= e <= 0.5 for e in v):
             raise ValueError(f"scale_factor_error={list(v)}: each axis must lie in [-0.5, 0.5] (a gain error, "
                              "not a different sensor)")
         return v
@@ -149,6 +155,24 @@ class GyroConfig(ConfigModel):
         if self.range_deg_s <= self.lsb_deg_s:
             raise ValueError(f"range_deg_s={self.range_deg_s} must exceed lsb_deg_s={self.lsb_deg_s}")
         return self
+
+    @model_validator(mode="after")
+    def _belief_of_a_fitted_sensor(self):
+        if self.believed_scale_factor_error is not None and not self.enabled:
+            raise FieldError(("believed_scale_factor_error",), "is a calibration of gyros that are not fitted (enabled: false)")
+        return self
+
+    def belief(self) -> dict:
+        """What the flight software converts the output code with, boundary units, keyed as
+        :data:`IDEAL`: the stated believed scale factor error (else none) and the datasheet LSB."""
+        stated = self.believed_scale_factor_error
+        return {"scale_factor_error": IDEAL["scale_factor_error"] if stated is None else stated,
+                "lsb_deg_s": IDEAL["lsb_deg_s"]}
+
+
+#: the flight software's conversion when the scenario states no calibration: no scale-factor
+#: correction and the datasheet's sensitivity (the schema's default LSB)
+IDEAL = {"scale_factor_error": (0.0, 0.0, 0.0), "lsb_deg_s": GyroConfig.model_fields["lsb_deg_s"].default}
 
 
 class GyroParams(NamedTuple):
@@ -162,15 +186,22 @@ class GyroParams(NamedTuple):
     on_off_bias_std_rad_s: np.ndarray  # (N, 3)
     on_off_hold_s: np.ndarray  # (N,)
     lsb_rad_s: np.ndarray  # (N, 3)
-    range_rad_s: np.ndarray  # (N, 3)
+    max_counts: np.ndarray  # (N, 3) n_max = floor(range / lsb)
 
 
 def uncalibrated(cfg: GyroConfig | None) -> dict[str, str]:
-    """{key: why} of the gyro's true errors the flight software is not told of: it applies no
-    scale-factor correction (its belief is the ideal G_s = 1); the bias it estimates."""
-    if cfg is None or not any(cfg.scale_factor_error):
+    """{key: why} of the gyro's true errors the flight software is not told of: a scale factor
+    error with no believed_scale_factor_error stated, a sensitivity other than the datasheet's
+    (the bias the filter estimates)."""
+    if cfg is None or not cfg.enabled:
         return {}
-    return {"scale_factor_error": "flies uncalibrated: the flight software applies no scale factor (it assumes 0)"}
+    found = {}
+    if cfg.believed_scale_factor_error is None and any(cfg.scale_factor_error):
+        found["scale_factor_error"] = ("flies uncalibrated: no believed_scale_factor_error is stated, so the flight "
+                                       "software applies no scale factor (it assumes 0)")
+    if cfg.lsb_deg_s != IDEAL["lsb_deg_s"]:
+        found["lsb_deg_s"] = f"flies uncalibrated: the flight software converts with the datasheet's {IDEAL['lsb_deg_s']}"
+    return found
 
 
 def gyro_from_config(cfg: GyroConfig | None, n_members: int) -> GyroParams:
@@ -187,22 +218,22 @@ def gyro_from_config(cfg: GyroConfig | None, n_members: int) -> GyroParams:
         on_off_bias_std_rad_s=per_axis(cfg.on_off_bias_std_deg_s * DEG),
         on_off_hold_s=batched(cfg.on_off_hold_s, n_members),
         lsb_rad_s=per_axis(cfg.lsb_deg_s * DEG),
-        range_rad_s=per_axis(cfg.range_deg_s * DEG),
+        max_counts=per_axis(math.floor(cfg.range_deg_s / cfg.lsb_deg_s)),
     )
 
 
 class GyroRecord(NamedTuple):
-    """What the gyros record at each frame, (N, T, ...)."""
+    """What the gyros record at each frame, (N, T, ...): the output codes and the truth."""
 
-    omega_b_meas: np.ndarray
+    gyro_counts: np.ndarray
     gyro_valid: np.ndarray
     gyro_bias_b: np.ndarray
     omega_b_true: np.ndarray
 
 
 GYRO_CHANNELS = (
-    ChannelSpec("omega_b_meas", (3,), "rad/s", "body",
-                "gyro reading after the flight software's conversion (filtered, gain, bias, noise, LSB, range)"),
+    ChannelSpec("gyro_counts", (3,), "count", "body",
+                "gyro output code (filtered, gain, bias, noise, quantised to the LSB, saturated); 0 when not fitted"),
     ChannelSpec("gyro_valid", (), "1", "-", "1: gyros fitted and read this frame; 0: no gyro reading"),
     ChannelSpec("gyro_bias_b", (3,), "rad/s", "body", "true total bias b_inrun + b_onoff (before the gain G_s)"),
     ChannelSpec("omega_b_true", (3,), "rad/s", "body", "true body rate at the frame (what the gyros sense)"),
@@ -216,7 +247,7 @@ GYRO_CHANNELS = (
 
 @njit(cache=True, error_model="numpy")
 def gyro_measure_into(params, b, k, row, t_s, key, omega_b, omega_b_dot, record):
-    """Member b's gyro reading at frame k (time t_s, noise key ``key``) from the true rate
+    """Member b's gyro output codes at frame k (time t_s, noise key ``key``) from the true rate
     omega_b (3,) and its time derivative omega_b_dot (3,) into record[b, row] (module docstring;
     ``row``: k less the first frame of the record, adcs.fly.simulation.fly_segment).
     Not fitted: reading and bias 0, gyro_valid 0.
@@ -229,7 +260,7 @@ def gyro_measure_into(params, b, k, row, t_s, key, omega_b, omega_b_dot, record)
     for r in range(3):
         record.omega_b_true[b, row, r] = omega_b[r]
         bias = 0.0  # a zero std skips its draw (a Box-Muller normal costs ~25 ns)
-        reading = 0.0
+        counts = 0.0
         if on:
             if params.in_run_bias_std_rad_s[b, r] != 0.0:
                 bias += params.in_run_bias_std_rad_s[b, r] * normal(key, STREAM, IN_RUN_COUNTER + r)
@@ -238,9 +269,8 @@ def gyro_measure_into(params, b, k, row, t_s, key, omega_b, omega_b_dot, record)
             x = params.scale_factor[b, r] * (omega_b[r] - delay * omega_b_dot[r] + bias)
             if params.noise_std_rad_s[b, r] != 0.0:
                 x += params.noise_std_rad_s[b, r] * normal(key, STREAM, 3 * k + r)
-            lsb = params.lsb_rad_s[b, r]
-            limit = params.range_rad_s[b, r]
-            reading = min(max(lsb * math.floor(x / lsb + 0.5), -limit), limit)
-        record.omega_b_meas[b, row, r] = reading
+            limit = params.max_counts[b, r]
+            counts = min(max(math.floor(x / params.lsb_rad_s[b, r] + 0.5), -limit), limit)
+        record.gyro_counts[b, row, r] = counts
         record.gyro_bias_b[b, row, r] = bias
     record.gyro_valid[b, row] = 1.0 if on else 0.0

@@ -1,26 +1,28 @@
-"""Three-axis magneto-inductive magnetometer: raw counts, and the field the flight software derives.
+"""Three-axis magneto-inductive magnetometer: the raw counts it outputs.
 
 Reading model (GNB ADCS reference section 4, "Magnetometer"), counts per sensor axis:
 
     M      = round( G ( A ( C_sb b_b + D ) ) + w ),      b_b = C_bi b_i
-    b_meas = C_sb^T ( A_bel^-1 ( G_bel^-1 M ) - D_bel )   (the flight software's processing)
+    b_meas = C_sb^T ( A_bel^-1 ( G_bel^-1 M ) - D_bel )   (the flight software's processing,
+                                                          adcs.fsw.measurement, not this module)
 
 G = diag(gains), counts per uT (the reference: two axes about twice as sensitive as the third);
 A the misalignment, a small rotation C(theta) of the sensor axes from their nominal directions
 (its rows are the true sensor directions; the reference's three-point calibration finds it to
 about +-1 deg, the redundant one to 0.1 deg); D the bias (deviation) in uT; w white noise in
 counts; round() to integer counts (round half up). C_sb is the mounting (body -> nominal sensor
-axes, identity by default). The flight software inverts the model with the calibration it
-BELIEVES: G_bel, A_bel, D_bel as the scenario states them (``believed_*``, the result of a
+axes, identity by default). The flight software (adcs.fsw.measurement) inverts the model with the calibration it
+BELIEVES (:meth:`MagnetometerConfig.belief`): G_bel, A_bel, D_bel as the scenario states them (``believed_*``, the result of a
 calibration), else the datasheet's ideal: the default gains, no misalignment, no bias. A belief
 is never copied from the truth: a truth error with no stated belief flies uncalibrated (the
-report lists it, :func:`uncalibrated`). The mounting is design geometry and known. SI inside: the field in tesla, gains
+report lists it, :func:`uncalibrated`). The mounting is design geometry and known (the
+flight software takes the nominal scenario's). SI inside: the field in tesla, gains
 in counts per tesla. No saturation is modelled (the 20-45 uT orbit field sits far inside the
 range of such sensors).
 
 Availability: the sensor is read only while the radios are quiet, modelled as a periodic window
 (the reference gives no figure; ASSUMPTION): read when t mod period < fraction * period. A frame
-without a reading records counts and b_b_meas 0 and mag_valid 0.
+without a reading records counts 0 and mag_valid 0.
 
 Noise (adcs.core.noise, stream STREAM): counter 3 k + axis at frame k.
 """
@@ -32,12 +34,12 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
-from adcs.core.attitude import quat_from_axis_angle, quat_to_matrix, quat_to_matrix_into, rotate_into
+from adcs.core.attitude import quat_to_matrix, quat_to_matrix_into, rotate_into, rotation_vector_matrix
 from adcs.core.batching import batched
 from adcs.core.channels import ChannelSpec
-from adcs.core.loader import ConfigModel
+from adcs.core.loader import ConfigModel, FieldError
 from adcs.core.noise import normal
 from adcs.core.units import DEG, to_si
 
@@ -56,6 +58,20 @@ Vector4 = tuple[float, float, float, float]
 def _positive(v: Vector3 | None, name: str) -> Vector3 | None:
     if v is not None and not all(g > 0.0 for g in v):
         raise ValueError(f"{name}={list(v)}: every gain must be positive (counts per uT)")
+    return v
+
+
+def _gain_unit(v: Vector3 | None, name: str) -> Vector3 | None:
+    if v is not None and not all(0.0 < g <= 1.0e4 for g in v):
+        raise ValueError(f"{name}={list(v)}: every gain must lie in (0, 1e4] counts per uT (a gain per tesla "
+                         "would be 1e6 times larger)")
+    return v
+
+
+def _bias_unit(v: Vector3 | None, name: str) -> Vector3 | None:
+    if v is not None and not all(abs(d) <= 100.0 for d in v):
+        raise ValueError(f"{name}={list(v)}: each component must lie within +-100 uT (a bias beyond the Earth's "
+                         "field is not a residual; is it given in nT?)")
     return v
 
 
@@ -119,12 +135,30 @@ class MagnetometerConfig(ConfigModel):
     @field_validator("gain_counts_per_ut", "believed_gain_counts_per_ut")
     @classmethod
     def _gains(cls, v, info):
-        return _positive(v, info.field_name)
+        return _gain_unit(_positive(v, info.field_name), info.field_name)
+
+    @field_validator("bias_ut", "believed_bias_ut")
+    @classmethod
+    def _bias(cls, v, info):
+        return _bias_unit(v, info.field_name)
 
     @field_validator("misalignment_deg", "believed_misalignment_deg")
     @classmethod
     def _misalignment(cls, v, info):
         return _small(v, info.field_name)
+
+    @model_validator(mode="after")
+    def _belief_of_a_fitted_sensor(self):
+        stated = [f"believed_{name}" for name in IDEAL if getattr(self, f"believed_{name}") is not None]
+        if stated and not self.enabled:
+            raise FieldError((stated[0],), "is a calibration of a magnetometer that is not fitted (enabled: false)")
+        return self
+
+    def belief(self) -> dict:
+        """The calibration the flight software uses, boundary units, keyed as :data:`IDEAL`: each
+        ``believed_*`` stated, else the datasheet's ideal (never the truth)."""
+        return {name: ideal if getattr(self, f"believed_{name}") is None else getattr(self, f"believed_{name}")
+                for name, ideal in IDEAL.items()}
 
 
 #: what the flight software believes of each calibrated quantity when the scenario states nothing:
@@ -146,11 +180,7 @@ def uncalibrated(cfg: MagnetometerConfig | None) -> dict[str, str]:
 def misalignment_matrix(misalignment_deg) -> np.ndarray:
     """A = C(theta) (3, 3) for the rotation vector theta (deg); rows are the true sensor axes in
     the nominal sensor axes. Identity for theta = 0."""
-    theta = np.asarray(misalignment_deg, dtype=np.float64) * DEG
-    angle = float(np.linalg.norm(theta))
-    if angle == 0.0:
-        return np.eye(3)
-    return quat_to_matrix(quat_from_axis_angle(theta, angle))
+    return rotation_vector_matrix(np.asarray(misalignment_deg, dtype=np.float64) * DEG)
 
 
 class MagnetometerParams(NamedTuple):
@@ -159,14 +189,10 @@ class MagnetometerParams(NamedTuple):
 
     enabled: np.ndarray  # (N,) 1.0 fitted, 0.0 not
     c_sb: np.ndarray  # (N, 3, 3) body -> nominal sensor axes
-    c_bs: np.ndarray  # (N, 3, 3) its transpose
     misalignment: np.ndarray  # (N, 3, 3) A
     gain_counts_per_t: np.ndarray  # (N, 3) G
     bias_t: np.ndarray  # (N, 3) D
     noise_std_counts: np.ndarray  # (N, 3)
-    believed_misalignment_inv: np.ndarray  # (N, 3, 3) A_bel^-1
-    believed_gain_counts_per_t: np.ndarray  # (N, 3)
-    believed_bias_t: np.ndarray  # (N, 3)
     availability_period_s: np.ndarray  # (N,)
     available_s: np.ndarray  # (N,) fraction * period
     scratch_c_bi: np.ndarray  # (N, 3, 3)
@@ -179,20 +205,13 @@ def magnetometer_from_config(cfg: MagnetometerConfig | None, n_members: int) -> 
         cfg = MagnetometerConfig(enabled=False)
     c_sb = quat_to_matrix(np.asarray(cfg.mounting_q_sb) / np.linalg.norm(cfg.mounting_q_sb))
     gain = np.asarray(cfg.gain_counts_per_ut) / TESLA_PER_UT
-    believed_gain, believed_misalignment, believed_bias = (
-        stated if stated is not None else ideal for stated, ideal in zip(
-            (cfg.believed_gain_counts_per_ut, cfg.believed_misalignment_deg, cfg.believed_bias_ut), IDEAL.values()))
     return MagnetometerParams(
         enabled=batched(1.0 if cfg.enabled else 0.0, n_members),
         c_sb=batched(c_sb, n_members),
-        c_bs=batched(c_sb.T, n_members),
         misalignment=batched(misalignment_matrix(cfg.misalignment_deg), n_members),
         gain_counts_per_t=batched(gain, n_members),
         bias_t=batched(np.asarray(cfg.bias_ut) * TESLA_PER_UT, n_members),
         noise_std_counts=batched(cfg.noise_std_counts, n_members),
-        believed_misalignment_inv=batched(np.linalg.inv(misalignment_matrix(believed_misalignment)), n_members),
-        believed_gain_counts_per_t=batched(np.asarray(believed_gain) / TESLA_PER_UT, n_members),
-        believed_bias_t=batched(np.asarray(believed_bias) * TESLA_PER_UT, n_members),
         availability_period_s=batched(cfg.availability_period_s, n_members),
         available_s=batched(cfg.available_fraction * cfg.availability_period_s, n_members),
         scratch_c_bi=batched(np.zeros((3, 3)), n_members),
@@ -201,17 +220,15 @@ def magnetometer_from_config(cfg: MagnetometerConfig | None, n_members: int) -> 
 
 
 class MagnetometerRecord(NamedTuple):
-    """What the magnetometer records at each frame, (N, T, ...)."""
+    """What the magnetometer records at each frame, (N, T, ...): its raw output and the true field."""
 
     mag_counts: np.ndarray
-    b_b_meas: np.ndarray
     mag_valid: np.ndarray
     b_b_true: np.ndarray
 
 
 MAGNETOMETER_CHANNELS = (
     ChannelSpec("mag_counts", (3,), "count", "sensor", "raw reading M = round(G A (C_sb b_b + D) + noise); 0 when not read"),
-    ChannelSpec("b_b_meas", (3,), "T", "body", "field from the counts with the believed calibration; 0 when not read"),
     ChannelSpec("mag_valid", (), "1", "-", "1: read this frame (fitted, radios quiet); 0: no reading"),
     ChannelSpec("b_b_true", (3,), "T", "body", "true geomagnetic field in the body frame"),
 )
@@ -219,7 +236,7 @@ MAGNETOMETER_CHANNELS = (
 
 @njit(cache=True, error_model="numpy")
 def magnetometer_measure_into(params, b, k, row, t_s, key, q_bi, b_i_t, record):
-    """Member b's reading at frame k (time t_s, noise key ``key``) for the true attitude q_bi (4,)
+    """Member b's raw counts at frame k (time t_s, noise key ``key``) for the true attitude q_bi (4,)
     and the inertial field b_i_t (3,, tesla) into record[b, row] (module docstring; ``row``: k less
     the first frame of the record, adcs.fly.simulation.fly_segment).
 
@@ -245,12 +262,6 @@ def magnetometer_measure_into(params, b, k, row, t_s, key, q_bi, b_i_t, record):
             m += params.noise_std_counts[b, r] * normal(key, STREAM, 3 * k + r)
         m = math.floor(m + 0.5)
         record.mag_counts[b, row, r] = m
-        v[0, r] = m / params.believed_gain_counts_per_t[b, r]  # G_bel^-1 M
-    rotate_into(params.believed_misalignment_inv[b], v[0], v[1])
-    for r in range(3):
-        v[1, r] -= params.believed_bias_t[b, r]
-    rotate_into(params.c_bs[b], v[1], record.b_b_meas[b, row])
     if not read:
         for r in range(3):
             record.mag_counts[b, row, r] = 0.0
-            record.b_b_meas[b, row, r] = 0.0

@@ -27,12 +27,12 @@ the origin, C = O - P = h [s_x, s_y] / s_z, so that
 
     s_s = [C_x, C_y, h] / |[C_x, C_y, h]|         (the true direction when C is exact)
 
-The spot is located to a pixel: P_q = (floor(P / p + n/2) + 1/2 - n/2) p per axis (pixel centres),
-with centroid noise sigma_px w (pixels) added before that. The flight software turns the pixel
-into a direction with the geometry it BELIEVES (h_bel, p_bel, O_bel: stated ``believed_*``, else
-the datasheet's, the schema defaults): C = O_bel - (floor(...) + 1/2 - n/2) p_bel and
-s_s = [C_x, C_y, h_bel] / |...|. The output is
-s_b = C_sb^T s_s. Valid only if s_z >= cos(fov half-angle), the spot lands on the detector
+The spot is located to a pixel: the sensor outputs the pixel index i = floor(P / p + n/2) per axis
+(recorded as fss_pixel), with centroid noise sigma_px w (pixels) added to P / p before that. The
+flight software (adcs.fsw.measurement) turns the pixel into a direction with the geometry it
+BELIEVES (:meth:`FineSunSensorConfig.belief`: h_bel, p_bel, O_bel stated as ``believed_*``, else
+the datasheet's, the schema defaults): C = O_bel - (i + 1/2 - n/2) p_bel,
+s_s = [C_x, C_y, h_bel] / |...| and s_b = C_sb^T s_s. The output is valid only if s_z >= cos(fov half-angle), the spot lands on the detector
 (0 <= floor(P / p + n/2) < n per axis) and nu >= min_sunlit_fraction; an invalid output is zero.
 Resolution near boresight: atan(p / h) per pixel (0.37 deg for 6.5 um / 1.0 mm; reference:
 0.3-0.4 deg); error at most half a pixel per axis, 0.19 deg per axis, 0.26 deg in all.
@@ -117,6 +117,19 @@ class FineSunSensorConfig(ConfigModel):
         default=None, gt=0.0, description="Pixel pitch the flight software uses; null: the datasheet's (the default pitch).")
     believed_origin_offset_px: tuple[float, float] | None = Field(
         default=None, description="Origin the flight software uses (sensor x, y, pixels from the centre); null: the centre.")
+
+    @field_validator("gap_mm", "believed_gap_mm")
+    @classmethod
+    def _gap_unit(cls, v, info):
+        if v is not None and not 0.05 <= v <= 20.0:
+            raise ValueError(f"{info.field_name}={v}: a pinhole gap lies in [0.05, 20] mm (is it given in metres?)")
+        return v
+
+    def belief(self) -> dict:
+        """The geometry the flight software uses, boundary units, keyed as :data:`IDEAL`: each
+        ``believed_*`` stated, else the datasheet's (never the truth)."""
+        return {name: ideal if getattr(self, f"believed_{name}") is None else getattr(self, f"believed_{name}")
+                for name, ideal in IDEAL.items()}
     centroid_noise_px: float = Field(
         default=0.0, ge=0.0, description="Standard deviation of the spot centroid per axis, pixels, before "
         "quantisation. ASSUMPTION: 0 (the reference gives the quantisation, not a noise).")
@@ -180,9 +193,6 @@ class SunSensorParams(NamedTuple):
     gap_m: np.ndarray  # (N, 6) pinhole gap h
     pixel_pitch_m: np.ndarray  # (N, 6)
     origin_m: np.ndarray  # (N, 6, 2) point below the pinhole from the detector centre
-    believed_gap_m: np.ndarray  # (N, 6) the flight software's h
-    believed_pixel_pitch_m: np.ndarray  # (N, 6) its p
-    believed_origin_m: np.ndarray  # (N, 6, 2) its O
     n_pixels: int  # per axis
     cos_fov: float  # cos of the FSS half-angle limit
     min_sunlit_fraction: float
@@ -209,8 +219,6 @@ def sun_sensors_from_config(cfg: SunSensorsConfig | None, n_members: int) -> Sun
     c = cfg if cfg is not None else SunSensorsConfig()
     fine, coarse = c.fine, c.coarse
     ones = np.ones(N_FACES)
-    belief = {name: ideal if getattr(fine, f"believed_{name}") is None else getattr(fine, f"believed_{name}")
-              for name, ideal in IDEAL.items()}
     return SunSensorParams(
         enabled=cfg is not None,
         normals_b=batched(FACE_SENSOR_AXES_B[:, 2, :], n_members),
@@ -219,10 +227,6 @@ def sun_sensors_from_config(cfg: SunSensorsConfig | None, n_members: int) -> Sun
         pixel_pitch_m=batched(fine.pixel_pitch_um * 1e-6 * ones, n_members),
         origin_m=batched(np.tile(np.array(fine.origin_offset_px) * fine.pixel_pitch_um * 1e-6, (N_FACES, 1)),
                          n_members),
-        believed_gap_m=batched(belief["gap_mm"] * 1e-3 * ones, n_members),
-        believed_pixel_pitch_m=batched(belief["pixel_pitch_um"] * 1e-6 * ones, n_members),
-        believed_origin_m=batched(np.tile(np.array(belief["origin_offset_px"]) * belief["pixel_pitch_um"] * 1e-6,
-                                          (N_FACES, 1)), n_members),
         n_pixels=int(fine.pixels_per_axis),
         cos_fov=math.cos(fine.fov_half_angle_deg * DEG),
         min_sunlit_fraction=float(fine.min_sunlit_fraction),
@@ -247,7 +251,9 @@ def albedo_from_config(cfg: SunSensorsConfig | None, r_i_m, sun_i, sun_distance_
 
 
 class SunSensorRecord(NamedTuple):
-    sun_b_meas: np.ndarray
+    """What the sun sensors record at each frame, (N, T, ...): their raw outputs and the true sun."""
+
+    fss_pixel: np.ndarray
     sun_meas_valid: np.ndarray
     fss_face: np.ndarray
     css_counts: np.ndarray
@@ -256,8 +262,9 @@ class SunSensorRecord(NamedTuple):
 
 
 SUN_SENSOR_CHANNELS = (
-    ChannelSpec("sun_b_meas", (3,), "1", "body", "sun unit vector from the FSS of the selected face; 0 when invalid"),
-    ChannelSpec("sun_meas_valid", (), "1", "-", "1 when the selected FSS gave a sun vector (in its field of view, "
+    ChannelSpec("fss_pixel", (2,), "px", "sensor x, y", "pixel index of the spot centroid on the selected face's "
+                "FSS, 0..n-1 per axis; 0 when invalid"),
+    ChannelSpec("sun_meas_valid", (), "1", "-", "1 when the selected FSS gave an output (in its field of view, "
                 "not in eclipse), else 0"),
     ChannelSpec("fss_face", (), "1", "-", "face whose FSS was read (brightest CSS): 0..5 = +X -X +Y -Y +Z -Z"),
     ChannelSpec("css_counts", (6,), "counts", "faces +X -X +Y -Y +Z -Z", "coarse sun sensor readings, sun and albedo"),
@@ -273,13 +280,14 @@ SUN_SENSOR_CHANNELS = (
 @njit(cache=True, inline="always")
 def fss_measure(params, b, f, s0, s1, s2, noise_x_px, noise_y_px):
     """FSS of face f of member b for the true body sun vector (s0, s1, s2) and centroid noise (pixels):
-    (valid, x_b, y_b, z_b) with valid 1.0 / 0.0 (module docstring; sunlit fraction not tested here)."""
+    (valid, i_x, i_y), the pixel the spot centroid falls in, valid 1.0 / 0.0 (module docstring;
+    sunlit fraction not tested here)."""
     c = params.c_sb[b, f]
     sx = c[0, 0] * s0 + c[0, 1] * s1 + c[0, 2] * s2
     sy = c[1, 0] * s0 + c[1, 1] * s1 + c[1, 2] * s2
     sz = c[2, 0] * s0 + c[2, 1] * s1 + c[2, 2] * s2
     if sz <= 0.0 or sz < params.cos_fov:
-        return 0.0, 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0
     h = params.gap_m[b, f]
     p = params.pixel_pitch_m[b, f]
     ox = params.origin_m[b, f, 0]
@@ -288,17 +296,8 @@ def fss_measure(params, b, f, s0, s1, s2, noise_x_px, noise_y_px):
     ix = math.floor((ox - h * sx / sz) / p + noise_x_px + half)  # pixel the spot centroid falls in
     iy = math.floor((oy - h * sy / sz) / p + noise_y_px + half)
     if ix < 0 or iy < 0 or ix >= params.n_pixels or iy >= params.n_pixels:
-        return 0.0, 0.0, 0.0, 0.0
-    h = params.believed_gap_m[b, f]  # the flight software's geometry from here on
-    p = params.believed_pixel_pitch_m[b, f]
-    cx = params.believed_origin_m[b, f, 0] - (ix + 0.5 - half) * p  # centroid, spot -> origin
-    cy = params.believed_origin_m[b, f, 1] - (iy + 0.5 - half) * p
-    inv = 1.0 / math.sqrt(cx * cx + cy * cy + h * h)
-    cx *= inv
-    cy *= inv
-    cz = h * inv
-    return (1.0, c[0, 0] * cx + c[1, 0] * cy + c[2, 0] * cz, c[0, 1] * cx + c[1, 1] * cy + c[2, 1] * cz,
-            c[0, 2] * cx + c[1, 2] * cy + c[2, 2] * cz)
+        return 0.0, 0.0, 0.0
+    return 1.0, float(ix), float(iy)
 
 
 @njit(cache=True)
@@ -365,10 +364,9 @@ def sun_sensors_measure_into(params, b, k, row, key, q_bi, sun_i, sun_distance_m
     if params.centroid_noise_px > 0.0:
         nx = params.centroid_noise_px * normal(key, STREAM, first + 6)
         ny = params.centroid_noise_px * normal(key, STREAM, first + 7)
-    valid, x, y, z = fss_measure(params, b, selected, s0, s1, s2, nx, ny)
+    valid, ix, iy = fss_measure(params, b, selected, s0, s1, s2, nx, ny)
     if sunlit_fraction < params.min_sunlit_fraction:
-        valid, x, y, z = 0.0, 0.0, 0.0, 0.0
+        valid, ix, iy = 0.0, 0.0, 0.0
     record.sun_meas_valid[b, row] = valid
-    record.sun_b_meas[b, row, 0] = x
-    record.sun_b_meas[b, row, 1] = y
-    record.sun_b_meas[b, row, 2] = z
+    record.fss_pixel[b, row, 0] = ix
+    record.fss_pixel[b, row, 1] = iy

@@ -1,5 +1,7 @@
 """ADIS16251 rate gyros: filter, gain, quantisation, saturation, noise and biases against the model."""
 
+from collections import namedtuple
+
 import numpy as np
 import pytest
 from pydantic import ValidationError
@@ -7,6 +9,7 @@ from pydantic import ValidationError
 from adcs.core.channels import allocate
 from adcs.core.noise import member_keys
 from adcs.core.units import DEG
+from adcs.fsw.measurement import GYRO_RATE_CHANNELS, GyroRateRecord, gyro_calibration_from_config, gyro_rate_into
 from adcs.sensors.gyro import (
     GYRO_CHANNELS,
     GyroConfig,
@@ -16,6 +19,7 @@ from adcs.sensors.gyro import (
     bartlett_taps,
     gyro_from_config,
     gyro_measure_into,
+    uncalibrated,
 )
 
 LSB = 0.00458 * DEG
@@ -25,17 +29,20 @@ QUIET = dict(noise_std_deg_s=0.0, in_run_bias_std_deg_s=0.0, on_off_bias_std_deg
 
 
 def _fly(cfg, keys, times_s, omega_b, omega_b_dot=None):
-    """Record of len(keys) members over the frames at times_s; omega_b (T, 3) or (3,)."""
+    """Record of len(keys) members over the frames at times_s; omega_b (T, 3) or (3,): the
+    sensor's channels and the flight software's rate from its codes (adcs.fsw.measurement)."""
     n, t = len(keys), len(times_s)
     omega_b = np.broadcast_to(np.asarray(omega_b, dtype=float), (t, 3))
     omega_b_dot = np.zeros((t, 3)) if omega_b_dot is None else np.broadcast_to(np.asarray(omega_b_dot, float), (t, 3))
-    params = gyro_from_config(cfg, n)
+    params, calibration = gyro_from_config(cfg, n), gyro_calibration_from_config(cfg, n)
     record = allocate(GyroRecord, GYRO_CHANNELS, n, t, 3)
+    rate = allocate(GyroRateRecord, GYRO_RATE_CHANNELS, n, t, 3)
     for b in range(n):
         for k in range(t):
             gyro_measure_into(params, b, k, k, float(times_s[k]), keys[b],
                               np.ascontiguousarray(omega_b[k]), np.ascontiguousarray(omega_b_dot[k]), record)
-    return record
+            gyro_rate_into(calibration, b, k, record, rate)
+    return namedtuple("Read", record._fields + rate._fields)(*record, *rate)
 
 
 def test_defaults_are_the_reference_values():
@@ -45,7 +52,7 @@ def test_defaults_are_the_reference_values():
     p = gyro_from_config(cfg, 2)
     assert p.noise_std_rad_s.shape == (2, 3) and p.group_delay_s.shape == (2,)
     np.testing.assert_allclose(p.lsb_rad_s, LSB, rtol=1e-15)
-    np.testing.assert_allclose(p.range_rad_s, 20.0 * DEG, rtol=1e-15)
+    np.testing.assert_array_equal(p.max_counts, 4366)  # floor(20 / 0.00458)
     np.testing.assert_allclose(p.group_delay_s, DELAY, rtol=1e-15)
     np.testing.assert_allclose(p.scale_factor, 1.01, rtol=1e-15)
 
@@ -53,7 +60,7 @@ def test_defaults_are_the_reference_values():
 def test_channels_name_the_record_fields():
     assert GyroRecord._fields == tuple(c.name for c in GYRO_CHANNELS)
     rec = allocate(GyroRecord, GYRO_CHANNELS, 2, 5, 3)
-    assert rec.omega_b_meas.shape == (2, 5, 3) and rec.gyro_valid.shape == (2, 5)
+    assert rec.gyro_counts.shape == (2, 5, 3) and rec.gyro_valid.shape == (2, 5)
 
 
 def test_noise_off_returns_truth_delayed_up_to_half_an_lsb():
@@ -81,18 +88,36 @@ def test_quantisation_step_is_0p00458_deg_s():
 
 
 def test_saturation_at_20_deg_s():
+    """The output code saturates at the largest code within the range, floor(20 / 0.00458) = 4366."""
     omega = np.array([[19.99, -19.99, 20.5], [-20.5, 50.0, -300.0]]) * DEG
     rec = _fly(GyroConfig(**QUIET), member_keys(0, [0]), [0.0, 1.0], omega)
     meas = rec.omega_b_meas[0] / DEG
     np.testing.assert_allclose(meas[0, :2], [19.99, -19.99], atol=0.5 * 0.00458)
-    np.testing.assert_array_equal(meas[0, 2], 20.0)
-    np.testing.assert_array_equal(meas[1], [-20.0, 20.0, -20.0])
+    np.testing.assert_array_equal(rec.gyro_counts[0, 0, 2], 4366)
+    np.testing.assert_array_equal(rec.gyro_counts[0, 1], [-4366, 4366, -4366])
+    np.testing.assert_allclose(meas[1], np.array([-1, 1, -1]) * 4366 * 0.00458, rtol=1e-12)
 
 
 def test_scale_factor_error_scales_the_reading():
     cfg = GyroConfig(**{**QUIET, "scale_factor_error": (0.01, -0.02, 0.0)})
     rec = _fly(cfg, member_keys(0, [0]), [0.0], np.array([10.0, 10.0, -10.0]) * DEG)
     np.testing.assert_allclose(rec.omega_b_meas[0, 0] / DEG, [10.1, 9.8, -10.0], atol=0.5 * 0.00458)
+
+
+def test_a_believed_scale_factor_equal_to_the_truth_inverts_it():
+    """Noise and biases off: the flight software's conversion lsb n / G_bel with G_bel = G_s
+    returns the rate to the quantisation (half an LSB, divided by G_s); unstated, the error is
+    the scale factor's; the report lists it only when unstated."""
+    error = (0.01, -0.02, 0.03)
+    omega = np.random.default_rng(3).uniform(-15.0, 15.0, (200, 3)) * DEG
+    stated = GyroConfig(**{**QUIET, "scale_factor_error": error, "believed_scale_factor_error": error})
+    rec = _fly(stated, member_keys(0, [0]), np.arange(200.0), omega)
+    assert np.all(np.abs(rec.omega_b_meas[0] - omega) <= 0.5 * LSB / (1.0 + np.array(error)) * (1 + 1e-9))
+    unstated = _fly(stated.model_copy(update={"believed_scale_factor_error": None}), member_keys(0, [0]),
+                    np.arange(200.0), omega)
+    np.testing.assert_allclose(unstated.omega_b_meas[0] - omega, np.array(error) * omega, atol=0.5 * LSB * 1.0001)
+    assert uncalibrated(stated) == {} and list(uncalibrated(stated.model_copy(
+        update={"believed_scale_factor_error": None}))) == ["scale_factor_error"]
 
 
 @pytest.mark.parametrize("n", [2, 8, 32, 128])
@@ -143,7 +168,8 @@ def test_white_noise_statistics():
     keys = member_keys(11, range(48))
     omega = np.array([0.3, -1.0, 2.0]) * DEG
     fine = GyroConfig(**{**QUIET, "noise_std_deg_s": 0.0064, "lsb_deg_s": 1e-14})
-    err = (_fly(fine, keys, np.arange(500.0), omega).omega_b_meas - omega).reshape(-1, 3)
+    codes = _fly(fine, keys, np.arange(500.0), omega).gyro_counts  # read at the sensor's own (fine) LSB
+    err = (codes * fine.lsb_deg_s * DEG - omega).reshape(-1, 3)
     n = err.shape[0]
     assert np.all(np.abs(err.mean(axis=0)) < 4 * sigma / np.sqrt(n))
     np.testing.assert_allclose(err.std(axis=0), sigma, rtol=4 / np.sqrt(2 * n))

@@ -1,5 +1,7 @@
 """Magnetometer: counts against the reading model, the believed calibration, noise, availability."""
 
+from collections import namedtuple
+
 import numpy as np
 import pytest
 from pydantic import ValidationError
@@ -8,6 +10,12 @@ from scipy.spatial.transform import Rotation
 from adcs.core.channels import allocate
 from adcs.core.noise import member_keys
 from adcs.core.units import DEG
+from adcs.fsw.measurement import (
+    MAGNETIC_FIELD_CHANNELS,
+    MagneticFieldRecord,
+    magnetometer_calibration_from_config,
+    magnetometer_field_into,
+)
 from adcs.sensors.magnetometer import (
     MAGNETOMETER_CHANNELS,
     MagnetometerConfig,
@@ -33,17 +41,20 @@ def _mount_q():
 
 
 def _fly(cfg, keys, times_s, q_bi, b_i_t):
-    """Record of len(keys) members over the frames at times_s; q_bi (T, 4), b_i_t (T, 3)."""
+    """Record of len(keys) members over the frames at times_s; q_bi (T, 4), b_i_t (T, 3): the
+    sensor's channels and the flight software's field from its counts (adcs.fsw.measurement)."""
     n, t = len(keys), len(times_s)
     q_bi = np.broadcast_to(np.asarray(q_bi, float), (t, 4))
     b_i_t = np.broadcast_to(np.asarray(b_i_t, float), (t, 3))
-    params = magnetometer_from_config(cfg, n)
+    params, calibration = magnetometer_from_config(cfg, n), magnetometer_calibration_from_config(cfg, n)
     record = allocate(MagnetometerRecord, MAGNETOMETER_CHANNELS, n, t, 3)
+    field = allocate(MagneticFieldRecord, MAGNETIC_FIELD_CHANNELS, n, t, 3)
     for b in range(n):
         for k in range(t):
             magnetometer_measure_into(params, b, k, k, float(times_s[k]), keys[b], np.ascontiguousarray(q_bi[k]),
                                       np.ascontiguousarray(b_i_t[k]), record)
-    return record
+            magnetometer_field_into(calibration, b, k, record, field)
+    return namedtuple("Read", record._fields + field._fields)(*record, *field)
 
 
 def _orbit_like(n, seed):
@@ -186,10 +197,10 @@ def test_an_unstated_calibration_is_the_ideal_never_the_truth():
     """With no believed_* the flight software inverts the datasheet model (G_0, A = I, D = 0),
     whatever the truth: its tables do not move with the true errors, and the report lists them."""
     true = MagnetometerConfig(misalignment_deg=(2.0, -1.0, 0.5), bias_ut=(3.0, 0.0, -1.0), gain_counts_per_ut=(21.0, 19.0, 10.5))
-    p = magnetometer_from_config(true, 2)
-    np.testing.assert_allclose(p.believed_gain_counts_per_t, [[20e6, 20e6, 10e6]] * 2, rtol=1e-15)
-    np.testing.assert_array_equal(p.believed_bias_t, np.zeros((2, 3)))
-    np.testing.assert_array_equal(p.believed_misalignment_inv, np.broadcast_to(np.eye(3), (2, 3, 3)))
+    p = magnetometer_calibration_from_config(true, 2)
+    np.testing.assert_allclose(p.gain_counts_per_t, [[20e6, 20e6, 10e6]] * 2, rtol=1e-15)
+    np.testing.assert_array_equal(p.bias_t, np.zeros((2, 3)))
+    np.testing.assert_array_equal(p.misalignment_inv, np.broadcast_to(np.eye(3), (2, 3, 3)))
     assert sorted(uncalibrated(true)) == ["bias_ut", "gain_counts_per_ut", "misalignment_deg"]
     stated = true.model_copy(update={"believed_bias_ut": (3.0, 0.0, -1.0)})
     assert sorted(uncalibrated(stated)) == ["gain_counts_per_ut", "misalignment_deg"]

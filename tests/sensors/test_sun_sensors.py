@@ -1,5 +1,7 @@
 """Sun sensors: FSS quantisation, field of view and eclipse; CSS selection with and without albedo; noise."""
 
+from collections import namedtuple
+
 import numpy as np
 import pydantic
 import pytest
@@ -8,6 +10,7 @@ from scipy.spatial.transform import Rotation
 from adcs.core.attitude import matrix_to_quat_shepperd, quat_to_matrix
 from adcs.core.channels import allocate
 from adcs.environment import albedo as al
+from adcs.fsw.measurement import SUN_VECTOR_CHANNELS, SunVectorRecord, sun_calibration_from_config, sun_vector_into
 from adcs.sensors import sun_sensors as ss
 
 R = al.EARTH_RADIUS_M
@@ -19,8 +22,9 @@ PIXEL_RAD = np.arctan(6.5e-6 / 1.0e-3)
 
 
 def _params(n_members=1, **sections):
+    """(sensor parameters, the flight software's calibration) of the section."""
     cfg = ss.SunSensorsConfig(**{"coarse": {"noise_counts": 0.0}, **sections})
-    return ss.sun_sensors_from_config(cfg, n_members)
+    return ss.sun_sensors_from_config(cfg, n_members), sun_calibration_from_config(cfg, ss.FACE_SENSOR_AXES_B, n_members)
 
 
 def _record(n_samples, n_members=1):
@@ -28,7 +32,9 @@ def _record(n_samples, n_members=1):
 
 
 def _measure(params, q_bi, sun_i, sunlit=None, albedo=None, key=7, member=0, n_members=1):
-    """Run the kernel over samples k (q_bi (K, 4), sun_i (K, 3)) with one albedo set for all."""
+    """Run the kernel and the flight software's conversion (adcs.fsw.measurement) over samples k
+    (q_bi (K, 4), sun_i (K, 3)) with one albedo set for all; ``params`` as :func:`_params`."""
+    params, calibration = params
     q_bi, sun_i = np.atleast_2d(q_bi), np.atleast_2d(sun_i)
     n = max(len(q_bi), len(sun_i), 1 if sunlit is None else np.size(sunlit))
     q_bi = np.broadcast_to(q_bi, (n, 4))
@@ -36,10 +42,12 @@ def _measure(params, q_bi, sun_i, sunlit=None, albedo=None, key=7, member=0, n_m
     sunlit = np.ones(n) if sunlit is None else np.broadcast_to(sunlit, (n,))
     u, e = (NO_ALBEDO_U, NO_ALBEDO_E) if albedo is None else albedo
     rec = _record(n, n_members)
+    vector = allocate(SunVectorRecord, SUN_VECTOR_CHANNELS, n_members, n, 0)
     for k in range(n):
         ss.sun_sensors_measure_into(params, member, k, k, np.uint64(key), np.ascontiguousarray(q_bi[k]),
                                     np.ascontiguousarray(sun_i[k]), AU, float(sunlit[k]), u, e, rec)
-    return rec
+        sun_vector_into(calibration, member, k, rec, vector)
+    return namedtuple("Read", rec._fields + vector._fields)(*rec, *vector)
 
 
 def _angle_deg(a, b):
@@ -89,12 +97,12 @@ def test_params_shapes_and_disabled():
                                atol=1e-15)
     np.testing.assert_allclose(np.linalg.det(p.c_sb[0]), 1.0)
     np.testing.assert_array_equal(p.c_sb[2, :, 2, :], p.normals_b[2])
-    off = ss.sun_sensors_from_config(None, 2)
-    assert not off.enabled and off.c_sb.shape == (2, 6, 3, 3)
+    off = ss.sun_sensors_from_config(None, 2), sun_calibration_from_config(None, ss.FACE_SENSOR_AXES_B, 2)
+    assert not off[0].enabled and off[0].c_sb.shape == (2, 6, 3, 3) and not off[1].enabled
     rec = _measure(off, IDENTITY, [1.0, 0.0, 0.0])
     assert all(not np.any(getattr(rec, f)) for f in rec._fields)  # writes nothing
     free = _record(1)  # free space: the environment arrays are zeros
-    ss.sun_sensors_measure_into(_params(), 0, 0, 0, np.uint64(1), IDENTITY, np.zeros(3), 0.0, 0.0, NO_ALBEDO_U,
+    ss.sun_sensors_measure_into(_params()[0], 0, 0, 0, np.uint64(1), IDENTITY, np.zeros(3), 0.0, 0.0, NO_ALBEDO_U,
                                 NO_ALBEDO_E, free)
     assert all(not np.any(getattr(free, f)) for f in free._fields)
     assert ss.SunSensorRecord._fields == tuple(c.name for c in ss.SUN_SENSOR_CHANNELS)
@@ -293,8 +301,7 @@ def test_noise_is_a_function_of_key_and_frame():
     assert not np.array_equal(a.css_counts, c.css_counts)
     assert not np.array_equal(a.sun_b_meas, c.sun_b_meas)
     # member 1 of a batch of two with the same key draws what member 0 of a batch of one does
-    p2 = ss.sun_sensors_from_config(ss.SunSensorsConfig(coarse={"noise_counts": 5.0},
-                                                        fine={"centroid_noise_px": 1.5}), 2)
+    p2 = _params(2, coarse={"noise_counts": 5.0}, fine={"centroid_noise_px": 1.5})
     d = _measure(p2, IDENTITY, s_b, key=42, member=1, n_members=2)
     np.testing.assert_array_equal(d.css_counts[1], a.css_counts[0])
     np.testing.assert_array_equal(d.sun_b_meas[1], a.sun_b_meas[0])
@@ -308,14 +315,14 @@ def test_the_flight_softwares_geometry_is_its_belief_not_the_truth():
     from the detector centre, so a sun on boresight is read 3 to 3.5 pixels off (atan(n p / h));
     stated, it reads to within the half-pixel quantisation."""
     fine = {"origin_offset_px": (3.0, 0.0)}
-    off = ss.sun_sensors_from_config(ss.SunSensorsConfig(fine=fine), 1)
-    calibrated = ss.sun_sensors_from_config(ss.SunSensorsConfig(fine=fine | {"believed_origin_offset_px": (3.0, 0.0)}), 1)
+    off = _params(fine=fine)
+    calibrated = _params(fine=fine | {"believed_origin_offset_px": (3.0, 0.0)})
     axes = ss.FACE_SENSOR_AXES_B[0]
     for params, expected_px in ((off, np.hypot(3.5, 0.5)), (calibrated, np.hypot(0.5, 0.5))):  # the spot read at a pixel centre
-        valid, *s_b = ss.fss_measure(params, 0, 0, *axes[2], 0.0, 0.0)
-        angle = np.arccos(np.clip(np.dot(s_b, axes[2]), -1, 1))
-        p, h = params.pixel_pitch_m[0, 0], params.gap_m[0, 0]
-        assert valid == 1.0 and angle <= np.arctan(expected_px * p / h) * (1 + 1e-9) + 1e-12
+        rec = _measure(params, IDENTITY, axes[2])
+        angle = np.arccos(np.clip(np.dot(rec.sun_b_meas[0, 0], axes[2]), -1, 1))
+        p, h = params[0].pixel_pitch_m[0, 0], params[0].gap_m[0, 0]
+        assert rec.sun_meas_valid[0, 0] == 1.0 and angle <= np.arctan(expected_px * p / h) * (1 + 1e-9) + 1e-12
         if params is off:
             assert angle > np.arctan(2.5 * p / h)
     assert list(ss.uncalibrated(ss.SunSensorsConfig(fine=fine))) == ["fine.origin_offset_px"]
