@@ -61,6 +61,13 @@ initial:
 
 flight_software:
   control_period_s: 1.0   # the GNB flight software runs at 1 Hz (reference section 2)
+  # On-board ephemeris (adcs.fsw.ephemeris): the source says only that on-board ephemerides give
+  # position, sun vector and field model (reference section 2). ASSUMPTION: BRITE carries no GPS:
+  # its orbit is SGP4 of an element set uploaded at a ground pass and 3 days old when used
+  # (tle_age_days 3, a few km along track), its clock set from the ground to within 0.5 s.
+  # ASSUMPTION: the field model is IGRF-14 cut at degree 10 (a flight model's usual truncation)
+  # at the run's date; the sun the almanac.
+  ephemeris: {field_max_degree: 10, tle_age_days: 3, clock_offset_s: 0.5}
   # The GNB EKF (reference section 8) on the magnetometer, sun sensors and star tracker,
   # cascaded; without gyros the filter propagates the rate through the dynamics alone (no bias
   # states). Its noise figures are the defaults of adcs/fsw/estimator.py (each an ASSUMPTION

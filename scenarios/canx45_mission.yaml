@@ -60,6 +60,13 @@ initial:
 
 flight_software:
   control_period_s: 1.0   # the GNB flight software runs at 1 Hz (reference section 2)
+  # On-board ephemeris (adcs.fsw.ephemeris): the source says only that on-board ephemerides give
+  # position, sun vector and field model (reference section 2). ASSUMPTION: CanX-4&5 carry GPS
+  # receivers (the +Y GPS antenna, reference section 1), so the on-board position and time are
+  # GPS's, far better than any element set: flown as the truth's orbit (tle_age_days 0) and
+  # clock (0 s). ASSUMPTION: the field model is IGRF-14 cut at degree 10 (a flight model's usual
+  # truncation; 20 nT, 80 arcsec in direction at 600 km) at the run's date; the sun the almanac.
+  ephemeris: {field_max_degree: 10, tle_age_days: 0, clock_offset_s: 0.0}
   # The GNB EKF (reference section 8) on the gyros, magnetometer and sun sensors, cascaded in
   # the reference's measurement order [b; s; w], with gyro-bias states; its noise figures are
   # the defaults of adcs/fsw/estimator.py (each an ASSUMPTION stated there). In eclipse the sun

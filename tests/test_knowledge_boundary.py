@@ -25,7 +25,7 @@ SCENARIOS = ("canx45_ato.yaml", "brite_observe.yaml")
 #: FlightInputs fields that are the flight software's own: its models, designs, schedules and its
 #: conversions of the sensors' raw outputs (the believed calibration tables, adcs.fsw.measurement)
 FSW_FIELDS = ("estimator", "targets", "controller", "momentum_law", "modes", "gyro_calibration",
-              "magnetometer_calibration", "sun_calibration")
+              "magnetometer_calibration", "sun_calibration", "ephemeris")
 
 
 def truth_paths(node, prefix: tuple) -> list[tuple]:

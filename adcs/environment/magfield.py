@@ -57,10 +57,12 @@ def spherical_to_ecef(b_r, b_theta, b_phi, colat_rad, lon_rad) -> np.ndarray:
     ], axis=-1)
 
 
-def igrf_ecef_t(r_e_m, date: datetime) -> np.ndarray:
+def igrf_ecef_t(r_e_m, date: datetime, max_degree: int = 13) -> np.ndarray:
     """IGRF-14 field (T, 3) in tesla, Earth-fixed axes, at Earth-fixed points r_e_m (T, 3) m.
 
-    ppigrf calls of CHUNK_POINTS points, coefficients interpolated at ``date`` (UTC).
+    ppigrf calls of CHUNK_POINTS points, coefficients interpolated at ``date`` (UTC), the sum
+    truncated at degree ``max_degree`` (13: the full model; the flight software's own field may
+    be cut, adcs.fsw.ephemeris).
     """
     import ppigrf  # here, not at module import: it brings pandas (0.2 s), and runs without an orbit need neither
 
@@ -78,7 +80,7 @@ def igrf_ecef_t(r_e_m, date: datetime) -> np.ndarray:
         pad = lambda a: np.pad(a[part], (0, -n % PAD_POINTS), mode="edge")  # noqa: E731
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", FutureWarning)  # pandas deprecation chatter inside ppigrf
-            chunk = ppigrf.igrf_gc(pad(radius_m) / 1e3, pad(colat_deg), pad(lon_deg), date)
+            chunk = ppigrf.igrf_gc(pad(radius_m) / 1e3, pad(colat_deg), pad(lon_deg), date, max_degree=max_degree)
         # ppigrf prepends a time axis of length 1 (one date): shapes (1, n) -> (n,)
         for out, b in zip((b_r, b_theta, b_phi), chunk):
             out[part] = np.asarray(b, dtype=np.float64).reshape(-1)[:n]

@@ -39,10 +39,11 @@ from adcs.environment.precompute import (
     satrec_from_config,
 )
 from adcs.environment.stage import ExternalTorque, environment_arrays, external_torque_from_config
-from adcs.fly.segments import first_segment_rows
+from adcs.fly.segments import first_segment_rows, onboard_ephemeris_rows
 from adcs.fly.simulation import FlightInputs, Timing
 from adcs.fsw.control import controller_from_config
 from adcs.fsw.design import ControllerDesign
+from adcs.fsw.ephemeris import OnboardEphemeris
 from adcs.fsw.estimator import estimator_from_config
 from adcs.fsw.guidance import GuidanceBuild, target_law_from_config
 from adcs.fsw.measurement import (
@@ -126,19 +127,21 @@ _ENVIRONMENTS: dict = {}  # the last precomputed environment of this process (ca
 
 
 def _shared_environment(scenario: Scenario, t_s: np.ndarray, rows: int):
-    """(timeline, arrays, albedo cells) of the scenario's orbit on the first ``rows`` samples of
-    ``t_s`` (all but for a streamed run: its first segment's); computed once per process for the
-    same environment, albedo settings and time grid (the chunks and members of a campaign fly
-    one environment)."""
+    """(timeline, arrays, albedo cells, on-board ephemeris) of the scenario's orbit on the first
+    ``rows`` samples of ``t_s`` (all but for a streamed run: its first segment's); computed once
+    per process for the same environment, albedo and ephemeris settings and time grid (the
+    chunks and members of a campaign fly one environment)."""
     sun = scenario.spacecraft.sensors.sun_sensors
     key = (None if scenario.environment is None else scenario.environment.model_dump_json(),
-           None if sun is None else sun.albedo.model_dump_json(), t_s.size, float(t_s[-1]), rows)
+           None if sun is None else sun.albedo.model_dump_json(), scenario.flight_software.ephemeris.model_dump_json(),
+           t_s.size, float(t_s[-1]), rows)
     if key not in _ENVIRONMENTS:
         timeline = None if scenario.environment is None else _environment(scenario.environment, t_s, rows)
         env = environment_arrays(timeline, rows)
         albedo = albedo_from_config(sun, env.r_i_m, env.sun_i, env.sun_distance_m)
+        ephemeris = onboard_ephemeris_rows(scenario, t_s[:rows], float(t_s[-1]))
         _ENVIRONMENTS.clear()  # one kept: memory stays that of one run's environment
-        _ENVIRONMENTS[key] = (timeline, env, albedo)
+        _ENVIRONMENTS[key] = (timeline, env, albedo, ephemeris)
     return _ENVIRONMENTS[key]
 
 
@@ -158,6 +161,7 @@ class _Shared:
     timeline: EnvironmentTimeline | None
     env: object
     albedo: object
+    ephemeris: OnboardEphemeris  # the flight software's own orbit, field and sun (adcs.fsw.ephemeris)
     disturbances: object
 
 
@@ -174,11 +178,11 @@ def _shared(scenario: Scenario) -> _Shared:
     )
     t_s = np.arange(timing.n_frames + 1) * period
     rows = t_s.size if scenario.simulation.stream is None else first_segment_rows(timing, scenario.simulation.stream)
-    timeline, env, albedo = _shared_environment(scenario, t_s, rows)
+    timeline, env, albedo, ephemeris = _shared_environment(scenario, t_s, rows)
     disturbances = (no_disturbances(one.inertia_b) if scenario.environment is None
                     else disturbance_params_from_config(scenario.environment.disturbances, one.inertia_b))
     return _Shared(timing, t_s, rows, one, craft.wheels, scenario.initial.attitude.as_quaternion(), craft.sensors,
-                   (one.rotor_inertia * bias_speed) @ one.wheel_axes_b, timeline, env, albedo, disturbances)
+                   (one.rotor_inertia * bias_speed) @ one.wheel_axes_b, timeline, env, albedo, ephemeris, disturbances)
 
 
 def _guidance_inputs(scenario: Scenario):
@@ -227,6 +231,7 @@ def _member_inputs(scenario: Scenario, ctx: _Shared, scenario_dir: Path, keys: n
         gyro_calibration=gyro_calibration_from_config(ctx.sensors.gyro, n),  # beliefs and design, from the nominal
         magnetometer_calibration=magnetometer_calibration_from_config(ctx.sensors.magnetometer, n),
         sun_calibration=sun_calibration_from_config(ctx.sensors.sun_sensors, FACE_SENSOR_AXES_B, n),
+        ephemeris=ctx.ephemeris,
     )
     return inputs, guidance, design
 

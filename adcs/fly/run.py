@@ -50,6 +50,16 @@ def stage_channels(record: FlightRecord) -> dict[str, Channel]:
     return channels
 
 
+def onboard_channels(ephemeris, n: int) -> dict[str, Channel]:
+    """The flight software's on-board orbit, field and sun (adcs.fsw.ephemeris), first ``n``
+    samples, shared by every member (N = 1)."""
+    return {
+        "r_i_onboard": Channel(ephemeris.r_i_m[None, :n], "m", "inertial (TEME)", "on-board orbit position (aged SGP4 element set)"),
+        "b_i_onboard": Channel(ephemeris.b_i_t[None, :n], "T", "inertial (TEME)", "on-board geomagnetic field model"),
+        "sun_i_onboard": Channel(ephemeris.sun_i[None, :n], "1", "inertial (TEME)", "on-board sun unit vector (almanac)"),
+    }
+
+
 def mode_events(t_end: float, modes) -> list[Event]:
     """A ``mode_<name>`` event at each switch of the mode schedule inside the run (adcs.fsw.modes)
     ending at ``t_end``; the first row counts as a switch unless it sets the mode in force
@@ -62,10 +72,12 @@ def mode_events(t_end: float, modes) -> list[Event]:
     return events
 
 
-def record_channels(built: BuiltScenario, record: FlightRecord, timeline, t_s: np.ndarray) -> dict[str, Channel]:
+def record_channels(built: BuiltScenario, record: FlightRecord, timeline, t_s: np.ndarray, ephemeris=None) -> dict[str, Channel]:
     """Every channel of a record whose samples are at ``t_s`` (the run's grid, or the rows of
     one segment of it, adcs.fly.stream): the stages' arrays named, the derived error signals, and
-    the environment's channels from ``timeline`` (the same samples; None without an orbit).
+    the environment's channels from ``timeline`` (the same samples; None without an orbit) with
+    the flight software's on-board ephemeris of those samples (``ephemeris``, adcs.fsw.ephemeris;
+    default the built inputs').
     Each sample's values depend on that sample alone, so a segment's channels are the rows of
     the whole run's."""
     inp, truth = built.inputs, record.truth
@@ -97,6 +109,7 @@ def record_channels(built: BuiltScenario, record: FlightRecord, timeline, t_s: n
             "longitude": Channel(shared(np.deg2rad(env.lon_deg)), "rad", "WGS-84", "east longitude"),
             "altitude": Channel(shared(env.alt_m), "m", "WGS-84", "height above the ellipsoid"),
         }
+        ch |= onboard_channels(built.inputs.ephemeris if ephemeris is None else ephemeris, env.t_s.size)
     for name, axis in built.body_axes_b.items():
         ch[f"pointing_error_{name}"] = Channel(
             pointing_error(q_bt, axis), "rad", "-", f"angle between body axis {name} {axis.tolist()} and its target (true attitude)"

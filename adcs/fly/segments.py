@@ -21,11 +21,14 @@ import dataclasses
 
 import numpy as np
 
-from adcs.environment.precompute import EnvironmentTimeline, precompute_environment
+from adcs.core.loader import FieldError
+from adcs.environment.precompute import EnvironmentTimeline, precompute_environment, run_start, satrec_from_config
 from adcs.environment.stage import environment_arrays
+from adcs.fsw.ephemeris import OnboardEphemeris, field_date_of_run, no_ephemeris, onboard_ephemeris
 from adcs.sensors.sun_sensors import albedo_from_config
 
-__all__ = ["frames_per_segment", "first_segment_rows", "segment_bounds", "segment_inputs", "timeline_rows"]
+__all__ = ["frames_per_segment", "first_segment_rows", "segment_bounds", "segment_inputs", "timeline_rows",
+           "onboard_ephemeris_rows"]
 
 
 def frames_per_segment(timing, stream) -> int:
@@ -44,6 +47,21 @@ def segment_bounds(n_frames: int, frames: int) -> list[tuple[int, int]]:
     return list(zip(edges[:-1], edges[1:]))
 
 
+def onboard_ephemeris_rows(scenario, t_s: np.ndarray, duration_s: float) -> OnboardEphemeris:
+    """The flight software's on-board orbit, field and sun (adcs.fsw.ephemeris) at the samples
+    t_s of a run of ``duration_s``, from the nominal scenario's element set and its
+    ``flight_software.ephemeris``; zeros without an orbit. Sample by sample, so a segment's rows
+    are those of the whole run's."""
+    if scenario.environment is None:
+        return no_ephemeris(t_s.size)
+    sat = satrec_from_config(scenario.environment.orbit)
+    start = run_start(scenario.environment.orbit, sat)
+    try:
+        return onboard_ephemeris(scenario.flight_software.ephemeris, sat, start, t_s, field_date_of_run(start, duration_s))
+    except ValueError as exc:
+        raise FieldError(("flight_software", "ephemeris"), str(exc)) from None
+
+
 def segment_inputs(built, scenario, k0: int, k1: int):
     """(FlightInputs, EnvironmentTimeline or None) of segment [k0, k1) of a built scenario: its
     inputs with the environment and albedo of rows k0 .. min(k1, n_frames) (module docstring)."""
@@ -57,7 +75,8 @@ def segment_inputs(built, scenario, k0: int, k1: int):
         timeline = precompute_environment(scenario.environment, t_s, field_t_s=0.5 * (timing.n_frames * timing.frame_s))
     env = environment_arrays(timeline, last + 1 - k0)
     albedo = albedo_from_config(scenario.spacecraft.sensors.sun_sensors, env.r_i_m, env.sun_i, env.sun_distance_m)
-    return built.inputs._replace(environment=env, albedo=albedo), timeline
+    ephemeris = onboard_ephemeris_rows(scenario, np.arange(k0, last + 1) * timing.frame_s, timing.n_frames * timing.frame_s)
+    return built.inputs._replace(environment=env, albedo=albedo, ephemeris=ephemeris), timeline
 
 
 def timeline_rows(timeline: EnvironmentTimeline | None, n: int) -> EnvironmentTimeline | None:

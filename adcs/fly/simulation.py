@@ -61,6 +61,7 @@ from adcs.environment.disturbances import DisturbanceParams
 from adcs.environment.stage import EnvironmentArrays, ExternalTorque, environment_torques_into, external_torque_into
 from adcs.fsw.control import ControllerParams, control_into
 from adcs.fsw.ekf import SENSOR_GYRO, SENSOR_MAGNETOMETER, SENSOR_STAR_TRACKER, SENSOR_SUN, workspace as ekf_workspace
+from adcs.fsw.ephemeris import OnboardEphemeris
 from adcs.fsw.estimator import EstimatorParams, estimate_into
 from adcs.fsw.guidance import TargetParams, target_into, target_workspace
 from adcs.fsw.measurement import (
@@ -111,6 +112,7 @@ class FlightInputs(NamedTuple):
     gyro_calibration: GyroCalibration  # the flight software's conversions of the raw outputs (adcs.fsw.measurement)
     magnetometer_calibration: MagnetometerCalibration
     sun_calibration: SunCalibration
+    ephemeris: OnboardEphemeris  # (T, ...) the flight software's own orbit, field and sun, shared by the batch
 
     def active_stages(self) -> set[str]:
         """Stages that record (:func:`recorded_stages`)."""
@@ -164,8 +166,8 @@ def initial_state(inputs: FlightInputs) -> FlightState:
 @njit(cache=True, error_model="numpy")
 def fly_member_kernel(b, k0, k1, timing, member_keys, x0, plant, drive, estimator, targets, controller, external, environment,
                 disturbances, gyro, magnetometer, star_tracker, sun_sensors, albedo, magnetorquers, momentum_law, modes,
-                gyro_calibration, magnetometer_calibration, sun_calibration, state, truth_rec, estimate_rec, target_rec, control_rec,
-                wheels_rec, loads_rec, environment_rec, gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec,
+                gyro_calibration, magnetometer_calibration, sun_calibration, ephemeris, state, truth_rec, estimate_rec, target_rec,
+                control_rec, wheels_rec, loads_rec, environment_rec, gyro_rec, magnetometer_rec, star_tracker_rec, sun_sensors_rec,
                 gyro_rate_rec, magnetic_field_rec, sun_vector_rec, magnetorquers_rec, modes_rec):
     """Frames k0 <= k < k1 of member b from ``state`` (advanced in place), frame k at row j = k - k0 (adcs.fly.segments)."""
     plant_b, drive_b, disturbances_b = _member_models(plant, drive, disturbances, b)
@@ -191,7 +193,7 @@ def fly_member_kernel(b, k0, k1, timing, member_keys, x0, plant, drive, estimato
             sun_sensors_measure_into(sun_sensors, b, k, j, key, x[3:7], env.sun_i[j], env.sun_distance_m[j],
                                      env.sunlit_fraction[j], albedo.u_i[j], albedo.e_w_m2[j], sun_sensors_rec)
         if gyro_on or mag_on or st_on or sun_sensors.enabled:
-            _measurement_rows(gyro_on, mag_on, st_on, sun_sensors.enabled, b, j, env.b_i_t[j], env.sun_i[j], gyro_rec,
+            _measurement_rows(gyro_on, mag_on, st_on, sun_sensors.enabled, b, j, ephemeris.b_i_t[j], ephemeris.sun_i[j], gyro_rec,
                               magnetometer_rec, star_tracker_rec, sun_sensors_rec, gyro_calibration, magnetometer_calibration,
                               sun_calibration, gyro_rate_rec, magnetic_field_rec, sun_vector_rec, z_meas, ref_i, meas_valid, bias_true)
         estimate_into(estimator, b, k, j, timing.frame_s, x, bias_true, z_meas, ref_i, meas_valid, tau_cmd_prev, wheel_prev,
@@ -311,7 +313,8 @@ def _measurement_rows(gyro_on, mag_on, st_on, sun_on, b, j, b_i_t, sun_i, gyro_r
                       magnetic_field_rec, sun_vector_rec, z_meas, ref_i, meas_valid, bias_true):
     """The estimator's view of the sensors at t_k: each fitted sensor's raw output converted by
     the flight software (adcs.fsw.measurement) into its row of z_meas (adcs.fsw.ekf sensor
-    codes; directions unit), its on-board inertial reference in ref_i and whether it is valid.
+    codes; directions unit), its on-board inertial reference in ref_i (the on-board field and
+    sun b_i_t, sun_i, adcs.fsw.ephemeris) and whether it is valid.
     A sensor not fitted keeps its row invalid."""
     if gyro_on:
         gyro_rate_into(gyro_calibration, b, j, gyro_rec, gyro_rate_rec)
@@ -370,7 +373,7 @@ def _unit_into(v, out):
 @njit(cache=True, nogil=True, error_model="numpy")
 def fly_members_kernel(first, stop, k0, k1, timing, member_keys, x0, plant, drive, estimator, targets, controller, external,
                  environment, disturbances, gyro, magnetometer, star_tracker, sun_sensors, albedo, magnetorquers,
-                 momentum_law, modes, gyro_calibration, magnetometer_calibration, sun_calibration, state, truth_rec,
+                 momentum_law, modes, gyro_calibration, magnetometer_calibration, sun_calibration, ephemeris, state, truth_rec,
                  estimate_rec, target_rec, control_rec, wheels_rec, loads_rec, environment_rec, gyro_rec, magnetometer_rec,
                  star_tracker_rec, sun_sensors_rec, gyro_rate_rec, magnetic_field_rec, sun_vector_rec, magnetorquers_rec,
                  modes_rec):
@@ -379,7 +382,7 @@ def fly_members_kernel(first, stop, k0, k1, timing, member_keys, x0, plant, driv
     for b in range(first, stop):
         fly_member_kernel(b, k0, k1, timing, member_keys, x0, plant, drive, estimator, targets, controller, external,
                     environment, disturbances, gyro, magnetometer, star_tracker, sun_sensors, albedo, magnetorquers,
-                    momentum_law, modes, gyro_calibration, magnetometer_calibration, sun_calibration, state, truth_rec,
+                    momentum_law, modes, gyro_calibration, magnetometer_calibration, sun_calibration, ephemeris, state, truth_rec,
                     estimate_rec, target_rec, control_rec, wheels_rec, loads_rec, environment_rec, gyro_rec,
                     magnetometer_rec, star_tracker_rec, sun_sensors_rec, gyro_rate_rec, magnetic_field_rec, sun_vector_rec,
                     magnetorquers_rec, modes_rec)
@@ -413,7 +416,8 @@ def fly_segment(inputs: FlightInputs, state: FlightState, k0: int, k1: int, *, t
     if not 0 <= k0 < k1 <= n_frames + 1:
         raise ValueError(f"frames [{k0}, {k1}) are not a segment of a run of {n_frames + 1} samples")
     rows = min(k1, n_frames) - k0 + 1
-    if inputs.environment.r_i_m.shape[0] < rows or (inputs.sun_sensors.enabled and inputs.albedo.e_w_m2.shape[0] < rows):
+    if (inputs.environment.r_i_m.shape[0] < rows or inputs.ephemeris.b_i_t.shape[0] < rows
+            or (inputs.sun_sensors.enabled and inputs.albedo.e_w_m2.shape[0] < rows)):
         raise ValueError(f"frames [{k0}, {k1}) need {rows} environment rows from frame {k0}")
     record = allocate_record(inputs.n_members, k1 - k0, inputs.n_wheels, inputs.active_stages())
     named = kernel_arguments(inputs, state, record)

@@ -174,7 +174,7 @@ def fly_streamed(built, scenario, directory: Path, provenance: dict, *, stop_aft
         inputs, timeline = segment_inputs(built, scenario, k0, k1)
         record = fly_segment(inputs, state, k0, k1, threads=threads)
         t_s = np.arange(k0, k1) * timing.frame_s
-        channels = record_channels(built, record, timeline_rows(timeline, k1 - k0), t_s)
+        channels = record_channels(built, record, timeline_rows(timeline, k1 - k0), t_s, inputs.ephemeris)
         windows = [] if timeline is None else timeline.eclipse_windows()  # rows k0 .. min(k1, n_frames)
         meta = {"index": i, "k0": k0, "k1": k1, "eclipse_windows": windows}
         table = _table(t_s, channels, meta, state)

@@ -18,10 +18,10 @@ tachometers, its own commanded torque and the on-board ephemeris, never the trut
     4. at each gyro power cycle the flight software commands (``gyro_power_cycle_s``) the bias
        covariance is reset to its initial value: the on-off bias has been redrawn.
 
-On-board ephemeris: ASSUMPTION, the filter's reference field and sun direction are the
-simulator's own (IGRF on the propagated orbit, the solar ephemeris): the source's on-board
-models are not given; sensor errors (calibration, noise, albedo) still separate the
-measurements from the model.
+On-board ephemeris: the filter's reference field and sun direction are the flight software's
+own models (adcs.fsw.ephemeris: IGRF of a stated degree and epoch on an aged SGP4 element set,
+the almanac sun, the on-board clock; each an ASSUMPTION, the source gives none), never the
+simulator's truth; their errors add to the sensors' (calibration, noise, albedo).
 
 Recorded (determination outputs): the estimate, the gyro bias estimate, the covariance diagonal,
 each sensor's innovation, the sensors used, ``determination_error`` (angle between estimated and

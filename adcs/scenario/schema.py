@@ -21,6 +21,7 @@ from adcs.core.schedule import strictly_ascending
 from adcs.core.units import DEG
 from adcs.dynamics import physical_inertia
 from adcs.environment.config import EnvironmentConfig
+from adcs.fsw.ephemeris import EphemerisConfig
 from adcs.fsw.estimator import EkfConfig
 from adcs.fsw.guidance import TargetLawConfig, target_law_problems
 from adcs.fsw.modes import ModeRow
@@ -331,6 +332,10 @@ class FlightSoftwareSpec(Strict):
         default_factory=list, description="mode schedule (adcs.fsw.modes): detumble, passive, active; absent: active throughout")
     detumble_gain_a_m2_s_per_t: float | None = Field(
         None, gt=0, description="k_bdot of the detumble mode's B-dot law (m = -k db_b/dt); needed by a detumble row")
+    ephemeris: EphemerisConfig = Field(
+        default_factory=EphemerisConfig,
+        description="the on-board orbit (aged SGP4 element set), field (IGRF degree and epoch), sun (almanac) and clock "
+                    "the filter's references come from (adcs.fsw.ephemeris); each figure an ASSUMPTION (the source is silent)")
 
     _modes_ascending = field_validator("modes")(lambda rows: strictly_ascending(rows))
 

@@ -54,6 +54,13 @@ initial:
 
 flight_software:
   control_period_s: 1.0
+  # On-board ephemeris (adcs.fsw.ephemeris): the source says only that on-board ephemerides give
+  # position, sun vector and field model (reference section 2). ASSUMPTION: CanX-4&5 carry GPS
+  # receivers (the +Y GPS antenna, reference section 1), so the on-board position and time are
+  # GPS's, far better than any element set: flown as the truth's orbit (tle_age_days 0) and
+  # clock (0 s). ASSUMPTION: the field model is IGRF-14 cut at degree 10 (a flight model's usual
+  # truncation; 20 nT, 80 arcsec in direction at 600 km) at the run's date; the sun the almanac.
+  ephemeris: {field_max_degree: 10, tle_age_days: 0, clock_offset_s: 0.0}
   estimator: {type: ekf, update: cascaded, gyro_power_cycle_s: 3000}   # the mission's filter (canx45_ato.yaml)
   magnetorquer_law: {type: dumping, gain_per_s: 0.002}                # ASSUMPTION, as canx45_ato.yaml
   controller:

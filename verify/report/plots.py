@@ -388,10 +388,33 @@ def plot_sensors(signals: Signals, path: Path, *, scenario_name: str, member: in
     return path
 
 
+def onboard_errors(signals: Signals) -> list[tuple[str, np.ndarray]]:
+    """(label, values) of the on-board models' errors against the truth (adcs.fsw.ephemeris):
+    the field |b_onboard - b| in nT and its direction in arcsec, the sun direction in arcsec, the
+    position |r_onboard - r| in km; empty without an orbit."""
+    if "b_i_onboard" not in signals:
+        return []
+    b_ob, b = signals["b_i_onboard"][0], signals["b_i"][0]
+    return [("field |db| [nT]", 1e9 * np.linalg.norm(b_ob - b, axis=-1)),
+            ("field direction [arcsec]", 3600.0 * _angle_deg(b_ob, b)),
+            ("sun direction [arcsec]", 3600.0 * _angle_deg(signals["sun_i_onboard"][0], signals["sun_i"][0])),
+            ("position |dr| [km]", 1e-3 * np.linalg.norm(signals["r_i_onboard"][0] - signals["r_i"][0], axis=-1))]
+
+
+def _draw_onboard_errors(ax, t, signals: Signals) -> None:
+    errors = onboard_errors(signals)
+    for label, values in errors:
+        ax.semilogy(t, np.maximum(values, 1e-3), lw=0.8, label=label)
+    if not errors:
+        ax.text(0.5, 0.5, "no orbit: no on-board ephemeris", ha="center", va="center", transform=ax.transAxes,
+                fontsize=9, color="0.3")
+    ax.set_title("the flight software's on-board models against the truth (the filter's references)", fontsize=9)
+
+
 def plot_estimation(signals: Signals, path: Path, *, scenario_name: str, member: int = 0) -> Path:
     """The EKF against the truth: attitude error per body axis with the filter's 3-sigma bounds,
-    the gyro-bias error with its bounds, NEES against its chi-square 99 % band, and the sensors
-    the filter used; eclipses shaded."""
+    the gyro-bias error with its bounds, NEES against its chi-square 99 % band, the sensors the
+    filter used, and the errors of its on-board field, sun and orbit; eclipses shaded."""
     from scipy import stats
 
     t = signals.t_s
@@ -400,7 +423,7 @@ def plot_estimation(signals: Signals, path: Path, *, scenario_name: str, member:
     bias_err = np.degrees(signals["gyro_bias_b"][member] - signals["gyro_bias_est"][member]) if "gyro_bias_b" in signals else None
     nees = signals["nees"][member]
     n_states = 9 if np.any(sigma[:, 6:] > 0) else 6
-    fig, axes = plt.subplots(4, 1, figsize=(11, 10), sharex=True, layout="constrained")
+    fig, axes = plt.subplots(5, 1, figsize=(11, 12), sharex=True, layout="constrained")
     for j, colour in enumerate(("tab:blue", "tab:orange", "tab:green")):
         axes[0].plot(t, err_b[:, j], lw=0.8, color=colour, label=f"{'xyz'[j]} error")
         axes[0].fill_between(t, -3 * sigma[:, 3 + j], 3 * sigma[:, 3 + j], color=colour, alpha=0.12, lw=0)
@@ -427,6 +450,7 @@ def plot_estimation(signals: Signals, path: Path, *, scenario_name: str, member:
             axes[3].plot(t[on == 1], np.full(int(on.sum()), bit), "|", ms=6, label=name)
     axes[3].set_yticks(range(4), ["gyro", "magnetometer", "sun sensors", "star tracker"])
     axes[3].set_title("sensors the filter used", fontsize=9)
+    _draw_onboard_errors(axes[4], t, signals)
     for ax in axes:
         if "sunlit_fraction" in signals:
             shade_eclipses(ax, t, signals["sunlit_fraction"][0], label=False)
