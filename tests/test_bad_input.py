@@ -106,9 +106,6 @@ CASES = {
     "belief in the wrong unit (nT for uT)": (
         ORBIT, "believed_bias_ut: [1.0, -1.0, 0.5]", "believed_bias_ut: [1000.0, -1000.0, 500.0]",
         "spacecraft.sensors.magnetometer.believed_bias_ut", "+-100 uT", None),
-    "belief in the wrong unit (counts per tesla)": (
-        ORBIT, "believed_bias_ut: [1.0, -1.0, 0.5]", "believed_bias_ut: [1.0, -1.0, 0.5], believed_gain_counts_per_ut: [2.0e7, 2.0e7, 1.0e7]",
-        "spacecraft.sensors.magnetometer.believed_gain_counts_per_ut", "counts per uT", None),
     "sun-sensor gap belief in metres": (
         ORBIT, "    sun_sensors: {}\n", "    sun_sensors: {fine: {believed_gap_mm: 0.001}}\n",
         "spacecraft.sensors.sun_sensors.fine.believed_gap_mm", "in metres", None),

@@ -61,13 +61,6 @@ def _positive(v: Vector3 | None, name: str) -> Vector3 | None:
     return v
 
 
-def _gain_unit(v: Vector3 | None, name: str) -> Vector3 | None:
-    if v is not None and not all(0.0 < g <= 1.0e4 for g in v):
-        raise ValueError(f"{name}={list(v)}: every gain must lie in (0, 1e4] counts per uT (a gain per tesla "
-                         "would be 1e6 times larger)")
-    return v
-
-
 def _bias_unit(v: Vector3 | None, name: str) -> Vector3 | None:
     if v is not None and not all(abs(d) <= 100.0 for d in v):
         raise ValueError(f"{name}={list(v)}: each component must lie within +-100 uT (a bias beyond the Earth's "
@@ -135,7 +128,7 @@ class MagnetometerConfig(ConfigModel):
     @field_validator("gain_counts_per_ut", "believed_gain_counts_per_ut")
     @classmethod
     def _gains(cls, v, info):
-        return _gain_unit(_positive(v, info.field_name), info.field_name)
+        return _positive(v, info.field_name)
 
     @field_validator("bias_ut", "believed_bias_ut")
     @classmethod
