@@ -29,6 +29,7 @@ def variant(scenario_variant, sensors, estimator, duration_s, targets=None, quie
                 torque["enabled"] = False
         s["spacecraft"]["sensors"] = sensors
         s["flight_software"]["estimator"] = estimator
+        s["flight_software"].pop("ephemeris", None)  # the on-board defaults: the truth's orbit and full field
         s["simulation"]["duration_s"] = duration_s
         s["targets"] = targets or []
         s["flight_software"].pop("magnetorquer_law", None)
@@ -50,7 +51,10 @@ def test_noise_free_sensors_converge_from_a_30_deg_error(scenario_variant):
     s = flown(variant(scenario_variant, NOISE_FREE, ekf, 600))
     err = np.degrees(s["determination_error"][0])
     assert err[0] > 1.0  # it did start far off (the first update already pulls it in)
-    assert err[-100:].max() < 0.005, err[-100:].max()
+    # 0.006: the filter's references are its own on-board models (the scenario's stated ephemeris
+    # removed: the truth's orbit and full field, but the almanac sun without nutation, <= 6 arcsec
+    # from the truth's), so it no longer closes on the truth to below 0.005 deg within 600 s
+    assert err[-100:].max() < 0.006, err[-100:].max()
     assert np.all(np.diff(err[-300:]) < 0)  # still closing in
     assert np.degrees(np.abs(s["gyro_bias_est"][0, -1])).max() < 1e-3  # no bias to find: finds none
 

@@ -7,7 +7,7 @@ datasheet's ideal; never the truth) and the design geometry (the nominal mountin
 equations invert the sensor models exactly when the belief equals the truth and there is no
 noise (up to the quantisation):
 
-    gyro (reference section 4, "Rate gyros"):   omega_meas = lsb_ds n / G_bel,  G_bel = 1 + e_bel
+    gyro (reference section 4, "Rate gyros"):   omega_meas = lsb n / G_bel,  G_bel = 1 + e_bel
     magnetometer (section 4, "Magnetometer"):   b_meas = C_sb^T ( A_bel^-1 ( G_bel^-1 M ) - D_bel )
     fine sun sensor (section 4, "Fine sun sensor"):
         C = O_bel - (i + 1/2 - n/2) p_bel,  s_s = [C_x, C_y, h_bel] / |[C_x, C_y, h_bel]|,  s_b = C_sb^T s_s
@@ -42,7 +42,7 @@ TESLA_PER_UT = to_si(1.0, "uT")
 class GyroCalibration(NamedTuple):
     """The flight software's gyro conversion, SI, leading axis N (members)."""
 
-    rad_s_per_count: np.ndarray  # (N, 3) the datasheet LSB
+    rad_s_per_count: np.ndarray  # (N, 3) the part's LSB (the nominal scenario's, design)
     scale_factor: np.ndarray  # (N, 3) G_bel = 1 + believed scale factor error
 
 
@@ -132,7 +132,7 @@ class SunVectorRecord(NamedTuple):
 
 
 GYRO_RATE_CHANNELS = (
-    ChannelSpec("omega_b_meas", (3,), "rad/s", "body", "rate from the gyro output codes with the datasheet LSB and "
+    ChannelSpec("omega_b_meas", (3,), "rad/s", "body", "rate from the gyro output codes with the part's LSB and "
                 "the believed scale factor (flight software); 0 when not fitted"),
 )
 MAGNETIC_FIELD_CHANNELS = (
@@ -150,7 +150,7 @@ SUN_VECTOR_CHANNELS = (
 
 @njit(cache=True, error_model="numpy")
 def gyro_rate_into(params, b, row, gyro_rec, rate_rec):
-    """omega_meas = lsb_ds n / G_bel of member b's codes at record row ``row`` (module docstring)."""
+    """omega_meas = lsb n / G_bel of member b's codes at record row ``row`` (module docstring)."""
     for r in range(3):
         rate_rec.omega_b_meas[b, row, r] = gyro_rec.gyro_counts[b, row, r] * params.rad_s_per_count[b, r] \
             / params.scale_factor[b, r]

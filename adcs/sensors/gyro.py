@@ -7,9 +7,10 @@ quantisation, saturation, white noise, constant in-run bias, on-off bias drawn a
     omega_f    = omega_b - D domega_b/dt,       D = (N - 1) ts      (on-chip Bartlett filter)
     sat(n)     = clip(n, -n_max, +n_max),       n_max = floor(range / lsb)  (the largest code in range)
 
-The flight software (adcs.fsw.measurement) turns the code into a rate with the datasheet's
-sensitivity and the scale factor it believes (:meth:`GyroConfig.belief`): omega_meas = lsb_ds n /
-G_bel, G_bel = 1 + believed_scale_factor_error (stated, else 0: no correction).
+The flight software (adcs.fsw.measurement) turns the code into a rate with the sensitivity of the
+part fitted (the nominal scenario's lsb_deg_s: design, known, like a detector's pixel count) and
+the scale factor it believes (:meth:`GyroConfig.belief`): omega_meas = lsb n / G_bel,
+G_bel = 1 + believed_scale_factor_error (stated, else 0: no correction).
 
 G_s = 1 + scale_factor_error; w white, std 0.0064 deg/s (measured at the filtered output);
 b_inrun ~ N(0, 0.07 deg/s) constant over the run; b_onoff ~ N(0, 0.025 deg/s) held for
@@ -117,7 +118,7 @@ class GyroConfig(ConfigModel):
         default=None,
         description="G_s - 1 the flight software corrects for (a calibration's result); null: none (it assumes 0).")
     lsb_deg_s: float = Field(default=0.00458, gt=0.0, description="Sensitivity, one LSB (reference; the flight "
-                             "software converts with the datasheet's 0.00458).")
+                             "software converts with the nominal scenario's, the part it flies).")
     range_deg_s: float = Field(default=20.0, gt=0.0, description="Measurement range +-range (reference).")
     bartlett_n: int = Field(
         default=32, ge=2, le=128, description="Bartlett filter length N = 2^M, M = 1..7 (reference: N = 32 chosen).")
@@ -163,16 +164,15 @@ class GyroConfig(ConfigModel):
         return self
 
     def belief(self) -> dict:
-        """What the flight software converts the output code with, boundary units, keyed as
-        :data:`IDEAL`: the stated believed scale factor error (else none) and the datasheet LSB."""
+        """What the flight software converts the output code with, boundary units: the stated
+        believed scale factor error (else :data:`IDEAL`'s, none) and the part's LSB (design)."""
         stated = self.believed_scale_factor_error
         return {"scale_factor_error": IDEAL["scale_factor_error"] if stated is None else stated,
-                "lsb_deg_s": IDEAL["lsb_deg_s"]}
+                "lsb_deg_s": self.lsb_deg_s}
 
 
-#: the flight software's conversion when the scenario states no calibration: no scale-factor
-#: correction and the datasheet's sensitivity (the schema's default LSB)
-IDEAL = {"scale_factor_error": (0.0, 0.0, 0.0), "lsb_deg_s": GyroConfig.model_fields["lsb_deg_s"].default}
+#: the flight software's scale-factor belief when the scenario states no calibration: no correction
+IDEAL = {"scale_factor_error": (0.0, 0.0, 0.0)}
 
 
 class GyroParams(NamedTuple):
@@ -191,17 +191,11 @@ class GyroParams(NamedTuple):
 
 def uncalibrated(cfg: GyroConfig | None) -> dict[str, str]:
     """{key: why} of the gyro's true errors the flight software is not told of: a scale factor
-    error with no believed_scale_factor_error stated, a sensitivity other than the datasheet's
-    (the bias the filter estimates)."""
-    if cfg is None or not cfg.enabled:
+    error with no believed_scale_factor_error stated (the bias the filter estimates)."""
+    if cfg is None or not cfg.enabled or cfg.believed_scale_factor_error is not None or not any(cfg.scale_factor_error):
         return {}
-    found = {}
-    if cfg.believed_scale_factor_error is None and any(cfg.scale_factor_error):
-        found["scale_factor_error"] = ("flies uncalibrated: no believed_scale_factor_error is stated, so the flight "
-                                       "software applies no scale factor (it assumes 0)")
-    if cfg.lsb_deg_s != IDEAL["lsb_deg_s"]:
-        found["lsb_deg_s"] = f"flies uncalibrated: the flight software converts with the datasheet's {IDEAL['lsb_deg_s']}"
-    return found
+    return {"scale_factor_error": ("flies uncalibrated: no believed_scale_factor_error is stated, so the flight "
+                                   "software applies no scale factor (it assumes 0)")}
 
 
 def gyro_from_config(cfg: GyroConfig | None, n_members: int) -> GyroParams:
