@@ -18,10 +18,10 @@ tachometers, its own commanded torque and the on-board ephemeris, never the trut
     4. at each gyro power cycle the flight software commands (``gyro_power_cycle_s``) the bias
        covariance is reset to its initial value: the on-off bias has been redrawn.
 
-On-board ephemeris: ASSUMPTION, the filter's reference field and sun direction are the
-simulator's own (IGRF on the propagated orbit, the solar ephemeris): the source's on-board
-models are not given; sensor errors (calibration, noise, albedo) still separate the
-measurements from the model.
+On-board ephemeris: the filter's reference field and sun direction are the flight software's
+own models (adcs.fsw.ephemeris: IGRF of a stated degree and epoch on an aged SGP4 element set,
+the almanac sun, the on-board clock; each an ASSUMPTION, the source gives none), never the
+simulator's truth; their errors add to the sensors' (calibration, noise, albedo).
 
 Recorded (determination outputs): the estimate, the gyro bias estimate, the covariance diagonal,
 each sensor's innovation, the sensors used, ``determination_error`` (angle between estimated and
@@ -160,7 +160,9 @@ class EkfConfig(ConfigModel):
     cascade_order: list[SensorName] | None = Field(
         None, description="order of the cascaded updates; absent: the reference's y order (magnetometer, sun "
                           "sensors, gyro, star tracker) of the sensors fitted")
-    estimate_gyro_bias: bool = Field(True, description="three gyro-bias states (a documented extension of [omega; q])")
+    estimate_gyro_bias: bool = Field(True, description="three gyro-bias states (a documented extension of [omega; q]); "
+                                     "the default applies only with gyros fitted (without them there is no bias to "
+                                     "estimate; stating true then is refused)")
     inertia_kg_m2: tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]] | None = Field(
         None, description="the flight software's inertia belief; absent: the spacecraft's")
     gyro_power_cycle_s: float | None = Field(
@@ -287,7 +289,7 @@ def estimator_from_config(flight_software, sensors, wheels, plant_one, q_initial
     if init.attitude_error is not None:
         q0 = quat_multiply(init.attitude_error.quaternion(), q0)
     x0 = np.concatenate([np.asarray(init.rate_deg_s) * DEG, q0, np.zeros(3)])
-    bias_on = bool(cfg_ekf.estimate_gyro_bias)
+    bias_on = bool(cfg_ekf.estimate_gyro_bias) and "gyro" in fitted  # no gyros: no bias states
     p0 = np.diag(np.concatenate([
         np.full(3, (init.rate_sigma_deg_s * DEG) ** 2), np.full(3, (init.attitude_sigma_deg * DEG) ** 2),
         np.full(3, (init.gyro_bias_sigma_deg_s * DEG) ** 2 if bias_on else 0.0),
