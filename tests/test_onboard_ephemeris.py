@@ -78,3 +78,39 @@ def test_a_clock_offset_moves_the_orbit_by_the_speed_times_it(offset_s):
     drift = onboard(clock_drift_ppm=100.0)  # 100 ppm: 0.58 s at the orbit's end
     dr = np.linalg.norm(drift.r_i_m - R_I, axis=-1)
     assert dr[0] == 0.0 and abs(dr[-1] - np.linalg.norm(V_I[-1]) * 1e-4 * T_S[-1]) < 1.0
+
+
+# --- the flight software flies on its own clock and position ----------------------------------
+
+def fly_variant(scenario_variant, name, ephemeris, duration_s):
+    from adcs.fly.run import load_scenario, run_scenario
+
+    def edit(data):
+        data["flight_software"]["ephemeris"] = ephemeris
+        data["simulation"]["duration_s"] = duration_s
+
+    path = scenario_variant(name, edit)
+    return run_scenario(load_scenario(path), path)[1]
+
+
+def first_target_change(signals) -> int:
+    q_ti = signals["q_ti"][0]
+    return int(np.flatnonzero(np.any(q_ti != q_ti[0], axis=-1))[0])
+
+
+@pytest.mark.parametrize("offset_s", [0.0, 3.0, -2.0])
+def test_a_scheduled_slew_executes_when_the_on_board_clock_reads_its_time(scenario_variant, offset_s):
+    """canx45_slew90's target at t = 10 s: with the on-board clock ahead by 3 s the flight
+    software commands it at true t = 7 s, with it 2 s behind at 12 s (1 s frames)."""
+    signals = fly_variant(scenario_variant, "canx45_slew90.yaml", {"clock_offset_s": offset_s}, 30)
+    assert first_target_change(signals) == 10 - offset_s
+
+
+def test_guidance_steers_by_the_on_board_orbit_not_the_truths(scenario_variant):
+    """The ATO thrust-vector law from a 3-day-old element set: the truth's orbit is the same
+    bit for bit, the on-board position is kilometres off, and so is the target it steers to."""
+    fresh = fly_variant(scenario_variant, "canx45_ato.yaml", {"tle_age_days": 0.0}, 200)
+    aged = fly_variant(scenario_variant, "canx45_ato.yaml", {"tle_age_days": 3.0}, 200)
+    assert np.array_equal(fresh["r_i"], aged["r_i"]) and np.array_equal(fresh["r_i_onboard"], fresh["r_i"])
+    assert np.linalg.norm(aged["r_i_onboard"][0] - aged["r_i"][0], axis=-1).min() > 1e3
+    assert not np.array_equal(fresh["q_ti"], aged["q_ti"])

@@ -24,7 +24,7 @@ import numpy as np
 from adcs.core.loader import FieldError
 from adcs.environment.precompute import EnvironmentTimeline, precompute_environment, run_start, satrec_from_config
 from adcs.environment.stage import environment_arrays
-from adcs.fsw.ephemeris import OnboardEphemeris, field_date_of_run, no_ephemeris, onboard_ephemeris
+from adcs.fsw.ephemeris import OnboardEphemeris, field_date_of_run, no_ephemeris, onboard_ephemeris, onboard_time
 from adcs.sensors.sun_sensors import albedo_from_config
 
 __all__ = ["frames_per_segment", "first_segment_rows", "segment_bounds", "segment_inputs", "timeline_rows",
@@ -53,7 +53,7 @@ def onboard_ephemeris_rows(scenario, t_s: np.ndarray, duration_s: float) -> Onbo
     ``flight_software.ephemeris``; zeros without an orbit. Sample by sample, so a segment's rows
     are those of the whole run's."""
     if scenario.environment is None:
-        return no_ephemeris(t_s.size)
+        return no_ephemeris(onboard_time(scenario.flight_software.ephemeris, t_s))
     sat = satrec_from_config(scenario.environment.orbit)
     start = run_start(scenario.environment.orbit, sat)
     try:

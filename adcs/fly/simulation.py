@@ -10,6 +10,7 @@ the package of its model:
          measure   -> rate, field, sun vector from the raw outputs          (adcs.fsw.measurement)
          estimate  -> q_bi_est, omega_b_est  (``truth``: the plant state)   (adcs.fsw.estimator)
          target    -> q_ti from the schedule                                (adcs.fsw.guidance)
+       (guidance, schedules and laws on the on-board clock t_ob and position: adcs.fsw.ephemeris)
          control   -> q_bt, u_b, wheel torque commands                      (adcs.fsw.control)
     3. the commands are held (zero-order hold) over the frame; n_sub RK4 substeps integrate
        the plant (adcs.dynamics), with at each substep start the delivered motor torque (the
@@ -179,7 +180,7 @@ def fly_member_kernel(b, k0, k1, timing, member_keys, x0, plant, drive, estimato
     i_target, i_command, i_ext, i_mode = state.indices[b, 0], state.indices[b, 1], state.indices[b, 2], state.indices[b, 3]
     key, dt, env, mtq_torque = member_keys[b], timing.frame_s / timing.n_sub, environment, magnetorquers_rec.torque_mtq_b
     for k in range(k0, k1):
-        j, t_k = k - k0, k * timing.frame_s
+        j, t_k, t_ob = k - k0, k * timing.frame_s, ephemeris.t_s[k - k0]  # true time; the flight software's clock
         truth_rec.omega_b[b, j], truth_rec.q_bi[b, j], truth_rec.wheel_speed[b, j] = x[0:3], x[3:7], x[7:]
         wheel_speed_reading_into(drive_b, key, k, x[7:], t_k, wheels_rec.wheel_speed_meas[b, j])
         if gyro_on:
@@ -198,12 +199,12 @@ def fly_member_kernel(b, k0, k1, timing, member_keys, x0, plant, drive, estimato
                               sun_calibration, gyro_rate_rec, magnetic_field_rec, sun_vector_rec, z_meas, ref_i, meas_valid, bias_true)
         estimate_into(estimator, b, k, j, timing.frame_s, x, bias_true, z_meas, ref_i, meas_valid, tau_cmd_prev, wheel_prev,
                       ekf_work, fsw_lag, fsw_torque_steps, q_bi_est, omega_b_est, estimate_rec)
-        i_target = target_into(targets, b, t_k, i_target, q_hold, env.r_i_m[j], env.v_i_m_s[j], q_prev, q_ti, omega_t_t,
-                               target_work)
-        i_mode, mode = mode_at(modes, t_k, i_mode)
+        i_target = target_into(targets, b, t_ob, i_target, q_hold, ephemeris.r_i_m[j], ephemeris.v_i_m_s[j], q_prev, q_ti,
+                               omega_t_t, target_work)
+        i_mode, mode = mode_at(modes, t_ob, i_mode)
         modes_rec.mode[b, j] = mode
         if mode == MODE_ACTIVE:
-            i_command = control_into(controller, b, t_k, i_command, q_bi_est, omega_b_est, q_ti, omega_t_t,
+            i_command = control_into(controller, b, t_ob, i_command, q_bi_est, omega_b_est, q_ti, omega_t_t,
                                      plant_b.wheel_axes_b, integral, q_bt, u_b, tau_cmd)
         else:  # detumble, passive: no wheel torque (the error is still recorded)
             _no_wheel_torque(q_bi_est, q_ti, q_bt, u_b, tau_cmd)
@@ -214,7 +215,7 @@ def fly_member_kernel(b, k0, k1, timing, member_keys, x0, plant, drive, estimato
         control_rec.torque_demand_b[b, j] = u_b
         control_rec.wheel_torque_cmd[b, j] = tau_cmd
         if magnetorquers.enabled:
-            _magnetorquer_law(magnetorquers, momentum_law, mag_on, mode, b, j, t_k, magnetometer_rec, magnetic_field_rec,
+            _magnetorquer_law(magnetorquers, momentum_law, mag_on, mode, b, j, t_ob, magnetometer_rec, magnetic_field_rec,
                               wheels_rec, law_memory, m_cmd, dipole, magnetorquers_rec)
         n_steps = 1 if k == timing.n_frames else timing.n_sub  # the last sample closes the run: one evaluation
         tau_sum[:] = 0.0
@@ -337,12 +338,12 @@ def _measurement_rows(gyro_on, mag_on, st_on, sun_on, b, j, b_i_t, sun_i, gyro_r
 
 
 @njit(cache=True, inline="always")
-def _magnetorquer_law(magnetorquers, momentum_law, mag_on, mode, b, j, t_k, magnetometer_rec, magnetic_field_rec, wheels_rec,
+def _magnetorquer_law(magnetorquers, momentum_law, mag_on, mode, b, j, t_ob, magnetometer_rec, magnetic_field_rec, wheels_rec,
                       law_memory, m_cmd, dipole, magnetorquers_rec):
     """The magnetorquer law from the magnetometer and the tachometers (B-dot when detumbling,
-    momentum dumping when active, no dipole when passive), within the dipole limits."""
+    momentum dumping when active, no dipole when passive), within the dipole limits; t_ob: on-board time."""
     if mag_on:
-        momentum_law_into(momentum_law, mode == MODE_DETUMBLE, b, t_k, magnetic_field_rec.b_b_meas[b, j],
+        momentum_law_into(momentum_law, mode == MODE_DETUMBLE, b, t_ob, magnetic_field_rec.b_b_meas[b, j],
                           magnetometer_rec.mag_valid[b, j] != 0.0, wheels_rec.wheel_speed_meas[b, j], law_memory, m_cmd)
         if mode != MODE_ACTIVE and mode != MODE_DETUMBLE:  # passive: no dipole
             m_cmd[:] = 0.0

@@ -9,7 +9,9 @@ environment is (adcs.environment.precompute), and shared by the batch (a dispers
 truth only: the on-board models are built from the nominal scenario).
 
 Clock: the flight software's time is t_ob = t + offset + drift t (drift in ppm of the run
-time); every on-board model is evaluated at t_ob.
+time); every on-board model is evaluated at t_ob, and the flight software's schedules (targets,
+modes, open-loop commands), control law and momentum law run on it: a command scheduled at t
+executes when the on-board clock reads t.
 
 Position: SGP4 (the sgp4 package, WGS-72) of the uploaded element set, aged ``tle_age_days`` =
 A days. One element set per satellite is available (adcs/data/tle), so the older upload is formed
@@ -70,18 +72,22 @@ class EphemerisConfig(ConfigModel):
 
 
 class OnboardEphemeris(NamedTuple):
-    """The on-board models on the frame grid, (T, ...), shared by every member; zeros without an orbit."""
+    """The on-board models on the frame grid, (T, ...), shared by every member; zeros without an
+    orbit. ``t_s`` is the on-board clock at each frame: the flight software's schedules, control
+    law and guidance run on it (adcs.fly.simulation); the position and velocity feed guidance."""
 
     on: bool
     r_i_m: np.ndarray  # (T, 3) position, TEME
     b_i_t: np.ndarray  # (T, 3) field, tesla, TEME
     sun_i: np.ndarray  # (T, 3) unit vector Earth -> sun, TEME
+    v_i_m_s: np.ndarray  # (T, 3) velocity, TEME
+    t_s: np.ndarray  # (T,) on-board time t_ob, s from the run's start (module docstring)
 
 
-def no_ephemeris(n_samples: int) -> OnboardEphemeris:
-    """Free space (no orbit): zeros of the right shapes."""
-    zeros = np.zeros((n_samples, 3))
-    return OnboardEphemeris(False, zeros, zeros.copy(), zeros.copy())
+def no_ephemeris(t_onboard_s: np.ndarray) -> OnboardEphemeris:
+    """Free space (no orbit): zeros of the right shapes, and the on-board clock t_onboard_s (T,)."""
+    zeros = np.zeros((t_onboard_s.size, 3))
+    return OnboardEphemeris(False, zeros, zeros.copy(), zeros.copy(), zeros.copy(), np.asarray(t_onboard_s, dtype=np.float64))
 
 
 def aged_satrec(sat: Satrec, age_days: float) -> Satrec:
@@ -111,13 +117,14 @@ def onboard_ephemeris(cfg: EphemerisConfig, sat: Satrec, start_utc: datetime, t_
     """The on-board position, field and sun on the grid t_s (s from start_utc, the true run
     start) from the truth's element set ``sat`` (the upload the ground made of it) and the
     truth's field date ``field_date`` (used when cfg states none). One vectorised call per model."""
-    jd, fr = frames.julian_dates(start_utc, onboard_time(cfg, t_s))
-    r_i, _ = orbit.propagate(aged_satrec(sat, cfg.tle_age_days), jd, fr)
+    t_ob = onboard_time(cfg, t_s)
+    jd, fr = frames.julian_dates(start_utc, t_ob)
+    r_i, v_i = orbit.propagate(aged_satrec(sat, cfg.tle_age_days), jd, fr)
     date = cfg.field_epoch_utc if cfg.field_epoch_utc is not None else field_date
     r_e = frames.teme_to_ecef(r_i, jd, fr)
     b_i = frames.ecef_to_teme(magfield.igrf_ecef_t(r_e, date, max_degree=cfg.field_max_degree), jd, fr)
     sun_i, _ = sun.sun_mod(jd, fr)
-    return OnboardEphemeris(True, r_i, b_i, sun_i / np.linalg.norm(sun_i, axis=-1, keepdims=True))
+    return OnboardEphemeris(True, r_i, b_i, sun_i / np.linalg.norm(sun_i, axis=-1, keepdims=True), v_i, t_ob)
 
 
 def field_date_of_run(start_utc: datetime, duration_s: float) -> datetime:
