@@ -192,7 +192,7 @@ def crashed(plan, draws, member: int, seed: int, exc: Exception) -> ChunkResult:
             f"noise key {int(member_keys(seed, [member])[0]):#018x}; rerun it alone with --member {member})")
     verdicts = [[Verdict(id=sel.requirement.id, text=sel.requirement.text, verdict=ERROR, value=None,
                          limit=getattr(sel.requirement.limit, "value", math.nan), unit=sel.requirement.limit.unit, margin=None,
-                         comparison=sel.requirement.comparison, signal=sel.requirement.signal, note=note, member=member,
+                         comparison=sel.requirement.comparison_words(), signal=sel.requirement.signal, note=note, member=member,
                          metric=sel.requirement.metric.type)] for sel in plan.selected]
     try:
         values = [{} if draws is None else draws.values(member)]

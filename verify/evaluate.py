@@ -87,13 +87,13 @@ def make_verdict(req: Requirement, member: int, kind: str, value_si=None, note="
     value = None if value_si is None else from_si(value_si, unit)
     margin = normalised = None
     if kind == "measured":
-        kind, margin = compare(value, req.comparison, limit)
+        kind, margin = compare(value, req.comparison, limit, req.tolerance_in_limit_unit())
         normalised = margin / abs(limit) if limit != 0 else None
         if lower_bound:
             kind = FAIL
     return Verdict(
         id=req.id, text=req.text, verdict=kind, value=value, limit=limit, unit=unit, margin=margin,
-        comparison=req.comparison, signal=req.signal, note=note, evidence=evidence or {}, member=member,
+        comparison=req.comparison_words(), signal=req.signal, note=note, evidence=evidence or {}, member=member,
         margin_normalised=normalised, metric=req.metric.type, statement=statement(req),
     )
 
@@ -138,7 +138,8 @@ def judge(req: Requirement, member: int, measures: list[Measure], starts: list[s
         return make_verdict(req, member, UNTESTED, note=reason, evidence=evidence, limit=limit)
     unit = req.limit.unit
     # always over segments: the worst robustness (a lower bound counts as failing)
-    scored = [(compare(from_si(m.value, unit), req.comparison, limit)[1] - (np.inf if m.lower_bound else 0.0), i, m)
+    tol = req.tolerance_in_limit_unit()
+    scored = [(compare(from_si(m.value, unit), req.comparison, limit, tol)[1] - (np.inf if m.lower_bound else 0.0), i, m)
               for i, m in judged]
     _, worst_i, worst = min(scored, key=lambda s: s[0])
     evidence |= {

@@ -103,7 +103,8 @@ def _event_values(seg: Segment):
 
 
 def _at_events(spec, seg: Segment) -> Measure:
-    """|x| at the sample of each event (the first at or after it), reduced: rms, max or mean."""
+    """|x| at the sample of each event (the first at or after it), reduced: rms, max, mean or std
+    (the population standard deviation over the events, numpy's ddof 0)."""
     if not seg.events:
         return Measure(None, reason=f"no {seg.trigger} event occurred in the window")
     pairs = _event_values(seg)
@@ -112,7 +113,8 @@ def _at_events(spec, seg: Segment) -> Measure:
     if not pairs:
         return Measure(None, reason=f"{seg.signal} has no sample at any trigger event (gaps at {_times(gaps)} s)")
     values = np.array([v for _, v in pairs])
-    reduced = {"rms": lambda: np.sqrt(np.mean(values**2)), "max": values.max, "mean": values.mean}[spec.reduce]()
+    reduced = {"rms": lambda: np.sqrt(np.mean(values**2)), "max": values.max, "mean": values.mean,
+               "std": values.std}[spec.reduce]()
     worst = pairs[int(np.argmax(values))][0]
     notes = (f"{len(gaps)} event(s) fell on a gap of {seg.signal} (at {_times(gaps)} s)",) if gaps else ()
     return Measure(float(reduced), worst_time_s=worst, per_event=tuple(pairs), notes=notes,
@@ -240,7 +242,7 @@ METRICS: dict[str, MetricDef] = {
                             lambda s: f"the {s.q:g}th percentile of", level=True),
     "fraction_within": MetricDef(_fraction_within, "1",
                                  lambda s: f"the fraction within {s.bound.value:g} {s.bound.unit} of", level=False),
-    "at_events": MetricDef(_at_events, "signal", lambda s: f"the {dict(rms='RMS', max='maximum', mean='mean')[s.reduce]} "
+    "at_events": MetricDef(_at_events, "signal", lambda s: f"the {dict(rms='RMS', max='maximum', mean='mean', std='standard deviation')[s.reduce]} "
                            "over the events of", level=True),
     "settling_time": MetricDef(_settling, "s", lambda s: "the settling time (band "
                                + (f"{100 * s.band_fraction:g} % of the step" if s.band is None else f"{s.band.value:g} {s.band.unit}")

@@ -167,7 +167,7 @@ class AtEvents(_Magnitude):
     """|signal| at each trigger event, reduced over the events."""
 
     type: Literal["at_events"]
-    reduce: Literal["rms", "max", "mean"] = "rms"
+    reduce: Literal["rms", "max", "mean", "std"] = "rms"
 
 
 class SettlingTime(_Magnitude):
@@ -225,9 +225,10 @@ class Requirement(Strict):
     scope: Scope = Scope()
     trigger: Trigger | None = None
     metric: Metric
-    comparison: Literal["<=", "<", ">=", ">"] = "<="
+    comparison: Literal["<=", "<", ">=", ">", "within"] = "<="
     limit: Annotated[Union[Annotated[Quantity, Tag("quantity")], Annotated[Budget, Tag("budget")]],
                      Discriminator(lambda v: "budget" if isinstance(v, Budget) or (isinstance(v, dict) and "from" in v) else "quantity")]
+    tolerance: Quantity | None = Field(None, description="with comparison 'within': |value - limit| <= tolerance")
     probability: float | None = Field(None, gt=0, lt=1, description="judge a campaign: P(a member passes) >= probability ...")
     confidence: float | None = Field(None, gt=0, lt=1, description="... at this confidence (Clopper-Pearson lower bound)")
 
@@ -242,6 +243,7 @@ class Requirement(Strict):
         if (self.probability is None) != (self.confidence is None):
             raise FieldError(("probability" if self.probability is None else "confidence",),
                              "a statistical criterion needs both probability and confidence (e.g. probability: 0.99, confidence: 0.95)")
+        self._tolerance_consistent()
         kind = self.metric.type
         if kind in EVENT_METRICS:
             if self.trigger is None:
@@ -255,6 +257,35 @@ class Requirement(Strict):
         if kind in ("settling_time",) and isinstance(self.limit, Quantity) and self.limit.value <= 0:
             raise FieldError(("limit", "value"), f"a settling time limit must be positive, got {self.limit.value:g}")
         return self
+
+
+    def _tolerance_consistent(self):
+        """``within`` needs a tolerance > 0 in a unit of the limit's quantity, and a plain limit;
+        the other comparisons take none."""
+        if self.comparison != "within":
+            if self.tolerance is not None:
+                raise FieldError(("tolerance",), f"a tolerance applies to comparison 'within', not {self.comparison!r}")
+            return
+        if self.tolerance is None:
+            raise FieldError(("comparison",), "comparison 'within' needs a tolerance (e.g. tolerance: {value: 0.004, unit: deg})")
+        if isinstance(self.limit, Budget):
+            raise FieldError(("limit",), "comparison 'within' compares with a stated value, not a time budget")
+        if si_unit(self.tolerance.unit) != si_unit(self.limit.unit):
+            raise FieldError(("tolerance", "unit"), f"tolerance unit {self.tolerance.unit!r} does not measure the limit's "
+                             f"quantity ({self.limit.unit!r})")
+        if self.tolerance.value <= 0:
+            raise FieldError(("tolerance", "value"), f"a tolerance must be positive, got {self.tolerance.value:g}")
+
+    def comparison_words(self) -> str:
+        """The comparison as statements and reports print it before the limit: "<=", or
+        "within 0.004 deg of"."""
+        return self.comparison if self.tolerance is None else f"within {self.tolerance.value:g} {self.tolerance.unit} of"
+
+    def tolerance_in_limit_unit(self) -> float | None:
+        """The tolerance expressed in the limit's unit (None unless comparison is 'within')."""
+        if self.tolerance is None:
+            return None
+        return to_si(self.tolerance.value, self.tolerance.unit) / to_si(1.0, self.limit.unit)
 
 
 class RequirementFile(Strict):
@@ -302,7 +333,7 @@ def statement(req: Requirement) -> str:
         limit = f"({terms}) in {req.limit.unit}"
     else:
         limit = f"{req.limit.value:g} {req.limit.unit}"
-    sentence = f"{METRICS[req.metric.type].phrase(req.metric)} {signal} {req.comparison} {limit}"
+    sentence = f"{METRICS[req.metric.type].phrase(req.metric)} {signal} {req.comparison_words()} {limit}"
     if req.probability is not None:
         parts.insert(0, f"with probability >= {req.probability:g} at {100 * req.confidence:g} % confidence")
     return ", ".join(parts + [sentence]) if parts else sentence

@@ -125,8 +125,12 @@ def _num(x) -> str:
     return "-" if x is None else f"{x:.4g}"
 
 
-def compare(value: float, comparison: str, limit: float) -> tuple[str, float]:
-    """(pass|fail, signed margin): margin = limit - value for <, <=; value - limit for >, >=."""
+def compare(value: float, comparison: str, limit: float, tolerance: float | None = None) -> tuple[str, float]:
+    """(pass|fail, signed margin): margin = limit - value for <, <=; value - limit for >, >=;
+    tolerance - |value - limit| for within (the robustness of limit - tol <= value <= limit + tol)."""
+    if comparison == "within":
+        margin = tolerance - abs(value - limit)
+        return (PASS if margin >= 0 else FAIL), margin
     margin = limit - value if comparison in ("<", "<=") else value - limit
     ok = {"<=": value <= limit, "<": value < limit, ">=": value >= limit, ">": value > limit}[comparison]
     return (PASS if ok else FAIL), margin
