@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from adcs.core.signals import Event
+from tests.test_requirement_language import req, signals
 from verify.evaluate import evaluate
 from verify.requirements import Requirement, statement
-from tests.test_requirement_language import req, signals
 
 WITHIN = {"comparison": "within", "tolerance": {"value": 0.5, "unit": "rad"}}
 

@@ -1,0 +1,157 @@
+# Variant of canx45_source_nolag.yaml (read it first): the same set-up with the target adjustments of zero size,
+# to show how much of the firing error (and of the wheel-lag effect) the assumed adjustment sizes of
+# adcs/fsw/thrust_guidance.py set; the source gives neither their sizes nor their times (reference
+# section 11). Everything else, the seed and the dispersions included, is canx45_source_nolag.yaml's.
+name: canx45_source_noadjust_nolag
+description: >
+  canx45_source_nolag.yaml with zero-size target adjustments (the sensitivity of the firing error to them).
+  canx45_source.yaml with the wheels' torque loop removed (the command delivered at once). The source's CanX-4&5 campaign set-up (reference section 11): two orbits (11,700 s) of CanX-2's
+  orbit through PCO, reconfiguration and ATO thrust cycles; a +-1 deg
+  magnetometer calibration residual drawn per member.
+spacecraft:
+  name: CanX-4&5
+  mass_kg: 6.5          # ASSUMPTION: the source says "under 7 kg" for the GNB bus
+  # ASSUMPTION: the source gives no inertia. A 7 kg, 20 cm uniform cube has ~0.047 kg m^2 per
+  # axis (reference section 1); the diagonal is spread +-10 % and products of inertia of
+  # 1-3 % added for a non-uniform bus, so that no body axis is principal. Rotors included.
+  inertia_kg_m2:
+    - [0.0470, 0.0012, -0.0008]
+    - [0.0012, 0.0520, 0.0015]
+    - [-0.0008, 0.0015, 0.0430]
+  wheels:               # three orthogonal wheels (reference section 5)
+    - &wheel
+      axis_b: [1, 0, 0]
+      rotor_inertia_kg_m2: 5.16e-5      # reference section 5
+      # ASSUMPTION: the source gives no maximum torque or speed. 2 mN m and 6000 rpm
+      # (5.16e-5 kg m^2 x 628 rad/s = 32 mN m s) are typical of a 30 mN m s nanosatellite wheel.
+      max_torque_mn_m: 2.0
+      max_speed_rpm: 6000               # ASSUMPTION (above)
+      bias_speed_rad_s: 25.0            # CanX-4&5 bias (reference sections 1 and 7)
+      # ASSUMPTION: the source gives the coast-down method, not B; 1e-7 N m s/rad gives a
+      # coast-down time constant J/B of 516 s.
+      viscous_damping_n_m_s: 1.0e-7
+      # The variant: no torque-loop lag (adcs/actuators/reaction_wheel.py: null delivers the
+      # command at once); the source's "without the wheels' torque lag" (reference section 11).
+      torque_loop_settling_s: null
+    - {<<: *wheel, axis_b: [0, 1, 0]}
+    - {<<: *wheel, axis_b: [0, 0, 1]}
+  # Sensors of the GNB bus at their reference defaults (reference section 4; each figure the
+  # reference does not give is an ASSUMPTION stated in adcs/sensors/*.py). CanX-4&5 carries
+  # gyros, no star tracker. The EKF below reads them; the dumping law reads the magnetometer
+  # and the wheel tachometers.
+  sensors:
+    gyro: {}
+    # The magnetometer calibration the flight software uses (believed_*; adcs/sensors/magnetometer.py):
+    # the default mounting errors (0.5 deg per axis, ~1 uT bias). The truth differs from it by the
+    # three-point method's +-1 deg residual, drawn per member (dispersions below).
+    magnetometer: {believed_misalignment_deg: [0.5, -0.5, 0.5], believed_bias_ut: [1.0, -1.0, 0.5]}
+    sun_sensors: {}
+  # ASSUMPTION: 0.2 A m^2 per axis, typical of nanosatellite torque rods and coils; the
+  # reference says only that three orthogonal magnetorquers dump momentum.
+  magnetorquers: {max_dipole_a_m2: 0.2}
+
+body_axes:
+  thruster: [1, 0, 0]     # +X face carries the thrusters (reference section 1)
+  gps_antenna: [0, 1, 0]  # +Y face carries the GPS antenna
+
+initial:
+  attitude: {quaternion: [0, 0, 0, 1]}
+  rate_deg_s: [0, 0, 0]
+  wheel_speed_rad_s: bias
+
+flight_software:
+  control_period_s: 1.0   # the GNB flight software runs at 1 Hz (reference section 2)
+  # On-board ephemeris (adcs.fsw.ephemeris): the source says only that on-board ephemerides give
+  # position, sun vector and field model (reference section 2). ASSUMPTION: CanX-4&5 carry GPS
+  # receivers (the +Y GPS antenna, reference section 1), so the on-board position and time are
+  # GPS's, far better than any element set: flown as the truth's orbit (tle_age_days 0) and
+  # clock (0 s). ASSUMPTION: the field model is IGRF-14 cut at degree 10 (a flight model's usual
+  # truncation; 20 nT, 80 arcsec in direction at 600 km) at the run's date; the sun the almanac.
+  ephemeris: {field_max_degree: 10, tle_age_days: 0, clock_offset_s: 0.0}
+  # The GNB EKF (reference section 8) on the gyros, magnetometer and sun sensors, cascaded in
+  # the reference's measurement order y = [b; s; w] (section 11). ASSUMPTION: with gyro-bias
+  # states (the tool's documented extension of [omega; q]). The source states none (section 11),
+  # but its own gyro model carries a 0.07 deg/s in-run bias and an on-off bias redrawn every
+  # 3000 s (section 4): flown without bias states (canx45_source_nobias.yaml) the determination
+  # error is 7-32 deg RMS per axis, an order above the source's 2.3 deg, so the source's filter
+  # must have absorbed the bias somehow. Its noise figures are the defaults of
+  # adcs/fsw/estimator.py (each an ASSUMPTION stated there: the source does not give its tuning).
+  estimator:
+    type: ekf
+    update: cascaded
+    cascade_order: [magnetometer, sun_sensors, gyro]
+    # The gyros' on-off bias is redrawn at every power cycle (the gyro model's on_off_hold_s,
+    # 3000 s: once per orbit, reference section 4). ASSUMPTION: the flight software commands the
+    # cycles, so the filter is told and resets its bias covariance (as canx45_ato_canx2.yaml).
+    gyro_power_cycle_s: 3000
+  # The error quaternion with eta >= 0 (the shortest rotation; the source's eq. 3.9 without
+  # that choice is studied in scenarios/studies/singularity_*.yaml).
+  error_quaternion: shortest
+  target_law:
+    type: thrust_vector
+    heuristic: modified
+    # The formation-flying target generator of reference sections 10-11: a new thrust vector every
+    # 65 s, three adjustments after 55 s, a firing with a misalignment jolt; every figure beyond
+    # the reference's (the adjustment times and sizes among them) is an ASSUMPTION stated in
+    # adcs/fsw/thrust_guidance.py. The mission's phases (section 10), compressed: ASSUMPTION
+    # (the source could not fly a full mission, section 3, and gives no phase lengths) 60 cycles
+    # of PCO, 30 of reconfiguration, then ATO to the end (90 cycles).
+    generator:
+      # The study: the three adjustments arrive at their times with zero size (adjustment_std_deg 0).
+      - {phase: pco, start_time_s: 0, adjustment_std_deg: 0}
+      - {phase: reconfiguration, start_time_s: 3900, adjustment_std_deg: 0}
+      - {phase: ato, start_time_s: 5850, adjustment_std_deg: 0}
+  # ASSUMPTION: gain 0.002 1/s (the momentum error perpendicular to the field decays in about
+  # 8 min); the reference gives the dumping duty, not a gain. Holds the wheels near 25 rad/s:
+  # without it the 90 deg slew leaves the x wheel near 0 rad/s, in its drop-out band.
+  magnetorquer_law: {type: dumping, gain_per_s: 0.002}
+  controller:
+    type: pd              # CanX-4&5 uses PD (reference section 7)
+    # DESIGN CHOICE: the specification is 2 % settling <= 50 s with 5 % overshoot. With ideal
+    # wheels a 40 s design settled the 90 deg slew in 42 s (the rule Ts = 4/(zeta wn) is 3.4 %
+    # optimistic at zeta = 0.69 and the 25 rad/s bias slows the slowest closed-loop mode).
+    # With the Sinclair wheel model at its reference defaults (7 s torque loop, drop-outs below
+    # 10 rad/s: after this slew the x wheel holds the bias momentum near 0 rad/s) the 40 s
+    # design settles in 56 s and fails; a 30 s design settles in 31 s. The design spec
+    # therefore carries margin against the requirement.
+    settling_time_s: 30.0
+    overshoot_pct: 5.0
+    axis_spread: 0.05     # axes designed for Ts, 0.95 Ts, 0.90 Ts to avoid repeated poles
+
+
+environment:
+  orbit:
+    # CanX-2's orbit, where the source flew every simulation (reference sections 3 and 11): the
+    # 2024 set (580 km, 97.8 deg, 96.2 min); at its epoch beta = 45.0 deg and one 30 min eclipse
+    # per orbit (the first at t = 2297 s), near the source's "eclipses up to about 35 min".
+    # ASSUMPTION: the 2024 set, not the 2017 one: at the 2017 set's epoch beta = 67 deg and the
+    # orbit has no eclipse, unlike the source's.
+    tle_name: CANX-2 (2024
+  shadow: {model: conical}
+  disturbances:
+    # Defaults sized for the GNB bus (adcs/environment/config.py states each):
+    # a 0.20 m cube, geometric centre [5, 3, 2] mm from the centre of mass, Cd 2.2,
+    # reflectivities 0.1 specular / 0.1 diffuse, residual dipole 1e-3 A m^2 per axis.
+    gravity_gradient: {enabled: true}
+    aero: {enabled: true}
+    srp: {enabled: true}
+    magnetic: {enabled: true}
+
+simulation:
+  duration_s: 11700       # 180 cycles of 65 s, two orbits of 96.2 min
+  step_s: 0.1
+  seed: 1
+
+requirements:
+  - file: ../../requirements/canx45.yaml
+    ids: [AC.07, AC.17]
+  - file: results.yaml
+    ids: [SRC.CANX.DET.X, SRC.CANX.DET.Y, SRC.CANX.DET.Z, SRC.CANX.DET.ECLIPSE, SRC.CANX.FIRE.MEAN, SRC.CANX.FIRE.STD,
+          SRC.CANX.FIRE.WITHIN5]
+
+dispersions:
+  # The three-point magnetometer calibration is good to about +-1 deg (reference sections 4 and
+  # 11): the truth's misalignment moves from the believed one by a residual drawn uniform within
+  # +-1 deg per axis (ASSUMPTION: the distribution inside the source's bound); the flight software
+  # keeps the believed calibration. Nothing else is dispersed: each member also has its own noise.
+  - {parameter: "spacecraft.sensors.magnetometer.misalignment_deg", distribution: uniform, low: -1, high: 1}
