@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Create .venv beside the project and install adcs-verify (with test extras) into it, once.
-# Re-installs when pyproject.toml is newer than the install stamp. Run by run.sh and test.sh.
+# Every package at the version pinned in constraints.txt (a fresh machine installs exactly the versions
+# the reference results were produced with). Re-installs when pyproject.toml or constraints.txt is newer
+# than the install stamp. Run by run.sh and test.sh.
 # Says what it is doing on stderr; pip's own chatter about this machine's unused local index
 # locations ("Location ... is ignored") and setuptools' editable-install advice (a Python
 # warning, silenced with PYTHONWARNINGS) are left out, every error pip reports is kept.
@@ -12,15 +14,16 @@ say() { printf 'adcs-verify set-up: %s\n' "$1" >&2; }
 quiet_pip() {
   { PYTHONWARNINGS=ignore "$venv/bin/python" -m pip "$@" 2>&1; } | { grep -v "^WARNING: Location '.*' is ignored" || true; } >&2
 }
-if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ]; then
+constraints="$root/constraints.txt"
+if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ] || [ "$constraints" -nt "$stamp" ]; then
   started=$(date +%s)
   if [ ! -x "$venv/bin/python" ]; then
     say "creating the virtual environment $venv ..."
     python3 -m venv "$venv"
   fi
   say "installing adcs-verify and its dependencies (numpy, scipy, numba, sgp4, ppigrf, matplotlib, pydantic, pytest, hypothesis) into .venv; the first time takes about a minute ..."
-  quiet_pip install --quiet --upgrade pip
-  quiet_pip install --quiet -e "$root[test]"
+  quiet_pip install --quiet --upgrade pip -c "$constraints"
+  quiet_pip install --quiet -c "$constraints" -e "$root[test]"
   touch "$stamp"
   say "installed in $(( $(date +%s) - started )) s; later runs skip this step"
 fi
