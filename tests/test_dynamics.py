@@ -33,6 +33,7 @@ from adcs.dynamics import RigidBodyWheels, make_rigid_body_wheels
 from adcs.environment.stage import ExternalTorque, environment_arrays
 from adcs.fly.simulation import Timing, fly
 from adcs.fsw.control import CONTROLLER_OPEN_LOOP, ControllerParams
+from adcs.fsw.ephemeris import no_ephemeris
 from adcs.fsw.guidance import quaternion_schedule
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -125,6 +126,7 @@ def make_inputs(
         ),
         external=ExternalTorque(_arr([0.0]), one(np.zeros((1, 3)))),
         environment=environment_arrays(None, int(n_frames) + 1),  # torque-free: no orbit, no disturbances
+        ephemeris=no_ephemeris(np.arange(int(n_frames) + 1) * float(frame_s)),  # the on-board clock is true time
     )
 
 

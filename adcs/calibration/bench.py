@@ -6,8 +6,9 @@ the rig's inputs, so bench data, tests and bundled examples share the model the 
 - :func:`magnetometer_counts`: adcs.sensors.magnetometer.magnetometer_measure_into, the field
   given in the nominal sensor axes (the rig's reference), read every frame;
 - :func:`fss_pixels`: adcs.sensors.sun_sensors.fss_measure of the +Z face (C_sb = I), the pixel
-  recovered exactly from the direction the model outputs (its believed geometry inverted);
-- :func:`gyro_rates`: adcs.sensors.gyro.gyro_measure_into, one reading a frame;
+  the spot centroid falls in (the sensor's raw output);
+- :func:`gyro_rates`: adcs.sensors.gyro.gyro_measure_into, one reading a frame, its output code
+  times the part's LSB (the rate the bench reads, before any scale-factor calibration);
 - :func:`wheel_speeds`: the rotor equation J dOmega/dt = tau_m - T_c sgn Omega - B Omega
   (adcs.dynamics) with the motor torque of adcs.actuators.reaction_wheel.wheel_motor_torque_into,
   advanced by RK4 substeps, read by its tachometer (wheel_speed_reading_into).
@@ -45,10 +46,10 @@ def magnetometer_counts(cfg: MagnetometerConfig, b_s_t: np.ndarray, *, seed: int
     params = magnetometer_from_config(cfg, 1)
     b_s_t = np.asarray(b_s_t, dtype=np.float64)
     n = len(b_s_t)
-    record = MagnetometerRecord(np.zeros((1, n, 3)), np.zeros((1, n, 3)), np.zeros((1, n)), np.zeros((1, n, 3)))
+    record = MagnetometerRecord(np.zeros((1, n, 3)), np.zeros((1, n)), np.zeros((1, n, 3)))
     key = member_keys(seed, [0])[0]
     q_bi = np.array([0.0, 0.0, 0.0, 1.0])
-    c_bs = params.c_bs[0]
+    c_bs = params.c_sb[0].T  # C_bs = C_sb^T (a rotation)
     for k in range(n):  # body = inertial (q_bi = identity); the mounting maps body to sensor axes
         magnetometer_measure_into(params, 0, k, k, float(k), key, q_bi, c_bs @ b_s_t[k], record)
     return record.mag_counts[0].copy()
@@ -56,22 +57,16 @@ def magnetometer_counts(cfg: MagnetometerConfig, b_s_t: np.ndarray, *, seed: int
 
 def fss_pixels(cfg: FineSunSensorConfig, sun_s: np.ndarray, *, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """(valid (n,) bool, pixel (n, 2) integer indices 0..n_px-1) of the fine sun sensor for the sun
-    unit vectors sun_s (n, 3) in its axes. The model outputs the direction its believed geometry
-    makes of the pixel; inverting that geometry returns the pixel exactly."""
+    unit vectors sun_s (n, 3) in its axes: the pixel the model's spot centroid falls in."""
     params = sun_sensors_from_config(SunSensorsConfig(fine=cfg), 1)
     rng = np.random.default_rng(seed)
-    half = 0.5 * cfg.pixels_per_axis
-    h_bel = params.believed_gap_m[0, PLUS_Z_FACE]
-    p_bel = params.believed_pixel_pitch_m[0, PLUS_Z_FACE]
-    o_bel = params.believed_origin_m[0, PLUS_Z_FACE]
     valid = np.zeros(len(sun_s), dtype=bool)
     pixel = np.zeros((len(sun_s), 2))
     for k, s in enumerate(np.asarray(sun_s, dtype=np.float64)):
         nx, ny = cfg.centroid_noise_px * rng.standard_normal(2)
-        ok, x, y, z = fss_measure(params, 0, PLUS_Z_FACE, s[0], s[1], s[2], nx, ny)
+        ok, ix, iy = fss_measure(params, 0, PLUS_Z_FACE, s[0], s[1], s[2], nx, ny)
         if ok:
-            centroid_m = h_bel * np.array([x, y]) / z  # C = O_bel - (i + 1/2 - n/2) p_bel
-            pixel[k] = np.rint((o_bel - centroid_m) / p_bel - 0.5 + half)
+            pixel[k] = ix, iy
             valid[k] = True
     return valid, pixel
 
@@ -83,11 +78,12 @@ def gyro_rates(cfg: GyroConfig, omega_b_rad_s: np.ndarray, *, seed: int, frame_s
     omega = np.asarray(omega_b_rad_s, dtype=np.float64)
     n = len(omega)
     record = GyroRecord(np.zeros((1, n, 3)), np.zeros((1, n)), np.zeros((1, n, 3)), np.zeros((1, n, 3)))
+    rad_s_per_count = np.radians(cfg.lsb_deg_s)
     key = member_keys(seed, [0])[0]
     zero = np.zeros(3)
     for k in range(n):
         gyro_measure_into(params, 0, k, k, k * frame_s, key, omega[k], zero, record)
-    return record.omega_b_meas[0].copy()
+    return record.gyro_counts[0] * rad_s_per_count
 
 
 def wheel_speeds(wheel_spec, omega0_rad_s: float, torque_cmd_n_m: np.ndarray, *, frame_s: float, seed: int,

@@ -53,6 +53,7 @@ gyro:
   - 0.012
   - -0.008
   - 0.005
+  believed_scale_factor_error: null
   lsb_deg_s: 0.00458
   range_deg_s: 20.0
   bartlett_n: 32
