@@ -4,8 +4,8 @@ processes (issue: the cache broke every run after the 33rd, and 1 concurrent pai
 Each process gets its own cache root (XDG_CACHE_HOME) so the test sees exactly what the CLI
 writes there. Slow: the cold runs compile the kernels (about a minute and a half on two cores), so
 each test compiles only what it is about: the cold concurrent pair compiles, the forty sequential
-runs start from a copy of the suite's own warm cache, and the edit test compiles twice (before and
-after the edit)."""
+runs (test_kernel_cache_repeat.py) start from a copy of the suite's own warm cache, and the edit
+test compiles twice (before and after the edit)."""
 
 import os
 import shutil
@@ -15,12 +15,18 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numba.core.config as numba_config
 import pytest
 
-import numba.core.config as numba_config
-
-from adcs.core.jit_cache import (IN_USE_S, KEEP_OTHER, cache_base, configure_numba_cache, prune_fingerprints,
-                                 source_fingerprint, tree_fingerprint)
+from adcs.core.jit_cache import (
+    IN_USE_S,
+    KEEP_OTHER,
+    cache_base,
+    configure_numba_cache,
+    prune_fingerprints,
+    source_fingerprint,
+    tree_fingerprint,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = [str(ROOT / "scenarios" / "canx45_slew90.yaml"), str(ROOT / "scenarios" / "canx45_disturbed_orbit.yaml")]
@@ -49,28 +55,6 @@ def warm_copy_of_the_suites_cache(cache_root: Path) -> int:
     assert done.returncode == 0, done.stderr[-2000:]
     shutil.copytree(numba_config.CACHE_DIR, cache_root / "adcs-verify" / "numba" / source_fingerprint())
     return len(cache_files(cache_root))
-
-
-@pytest.mark.slow
-def test_forty_sequential_runs_on_a_warm_cache_pass_and_write_nothing(tmp_path):
-    cache = tmp_path / "cache"
-    copied = warm_copy_of_the_suites_cache(cache)
-    counts = []
-    for run in range(1, 41):
-        args = ("--out", str(tmp_path / "out")) if run in (1, 2, 40) else ()
-        done = cli(cache, *args, debug_cache=run == 3)
-        assert done.returncode == 0, (run, done.stderr[-2000:])
-        counts.append(len(cache_files(cache)))
-        if run == 3:  # a warm process loads every kernel and compiles (saves) nothing
-            log = done.stdout + done.stderr
-            assert "data loaded from" in log and "data saved to" not in log and "index saved to" not in log
-    assert copied > 0 and counts == [copied] * 40, (copied, counts)
-
-    # warm and concurrent: four processes at once on the cache the sequential runs used
-    with ThreadPoolExecutor(4) as pool:
-        results = list(pool.map(lambda _: cli(cache), range(4)))
-    assert [r.returncode for r in results] == [0] * 4, [r.stderr[-1000:] for r in results]
-    assert len(cache_files(cache)) == copied
 
 
 @pytest.mark.slow
