@@ -26,11 +26,9 @@ import sys
 import time
 from pathlib import Path
 
-from timing import best_of  # benchmarks/timing.py (the script's own directory is on sys.path)
+from bench_missions import measure  # benchmarks/ (the script's own directory is on sys.path)
 
-from adcs.fly.build import build
 from adcs.fly.run import load_scenario
-from adcs.fly.simulation import fly
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "benchmarks" / "basilisk_cases.py"
@@ -55,11 +53,10 @@ def basilisk(python: str, case: str, *extra: str) -> dict:
 
 
 def ato_flight_rate(repeat: int) -> float:
-    """Sim-s per wall-s of the full-model ATO flight, kernel warm (the CLI's reported flight)."""
+    """Sim-s per wall-s of the full-model ATO flight, kernel warm (bench_missions.measure)."""
     path = ROOT / "scenarios" / "canx45_ato.yaml"
-    built = build(load_scenario(path), path.parent)
-    fly(built.inputs)
-    return float(built.t_s[-1]) / best_of(repeat, lambda: fly(built.inputs))
+    m = measure(load_scenario(path), path, repeat)
+    return m["sim_s"] / m["flight_s"]
 
 
 def main() -> None:
