@@ -61,3 +61,17 @@ def test_determination_rms_split_by_sunlight():
     q = _about_z(np.zeros(10))
     d = findings(_signals(t, q, q, extra))["determination"]
     assert d["rms_sunlit_rad"] == 1.0 and d["rms_eclipse_rad"] == 3.0 and d["rms_rad"] == pytest.approx(np.sqrt(5.0))
+
+
+def test_drop_out_dwell_is_the_fraction_of_samples_below_each_wheels_stiction_speed():
+    """|Omega| < the band, per wheel: a wheel swept linearly through zero from -20 to +20 rad/s
+    spends 10/40 of the run inside +-5 rad/s and 20/40 inside +-10; a wheel at 25 rad/s none."""
+    t = np.linspace(0.0, 400.0, 40001)
+    speed = np.stack([np.linspace(-20.0, 20.0, t.size), np.full(t.size, 25.0), np.linspace(-20.0, 20.0, t.size)], axis=1)
+    q = _about_z(np.zeros(t.size))
+    extra = {"wheel_speed": Channel(speed[None], "rad/s", "wheel axes", "")}
+    found = findings(_signals(t, q, q, extra), drop_out_speed_rad_s=[5.0, 10.0, 10.0])
+    np.testing.assert_allclose(found["wheel_drop_out"]["fraction"], [0.25, 0.0, 0.5], atol=1e-4)
+    assert "wheel drop-out dwell" in findings_text(found)
+    assert "wheel_drop_out" not in findings(_signals(t, q, q, extra))  # no band given: no dwell
+    assert "wheel_drop_out" not in findings(_signals(t, q, q, extra), drop_out_speed_rad_s=[0.0, 0.0, 0.0])

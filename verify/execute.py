@@ -107,7 +107,8 @@ def fly_plan(plan: Plan, run: RunRecord, run_dir: Path | None, keeps_figures: bo
         signal_members = [0 if plan.member is None else plan.member]
         values = [] if plan.draws is None or plan.member is None else [plan.draws.values(plan.member)]
     log(f"  done in {time.perf_counter() - started:.2f} s wall")
-    _fill(run, results, findings=findings(signals), signals_members=signal_members, figures={},
+    drop_out = plan.built.inputs.drive.stiction_speed[0]  # each wheel's drop-out band (adcs.actuators.reaction_wheel)
+    _fill(run, results, findings=findings(signals, drop_out_speed_rad_s=drop_out), signals_members=signal_members, figures={},
           member_parameters=[{"member": (plan.member if plan.member is not None else k), "values": v} for k, v in enumerate(values)])
     if keeps_figures:
         # plots cost matplotlib's import (0.3 s) and the drawing: only a run that keeps them pays

@@ -216,7 +216,7 @@ def fly_member_kernel(b, k0, k1, timing, member_keys, x0, plant, drive, estimato
         control_rec.wheel_torque_cmd[b, j] = tau_cmd
         if magnetorquers.enabled:
             _magnetorquer_law(magnetorquers, momentum_law, mag_on, mode, b, j, t_ob, magnetometer_rec, magnetic_field_rec,
-                              wheels_rec, law_memory, m_cmd, dipole, magnetorquers_rec)
+                              wheels_rec, q_bi_est, law_memory, m_cmd, dipole, magnetorquers_rec)
         n_steps = 1 if k == timing.n_frames else timing.n_sub  # the last sample closes the run: one evaluation
         tau_sum[:] = 0.0
         for s in range(n_steps):
@@ -339,12 +339,13 @@ def _measurement_rows(gyro_on, mag_on, st_on, sun_on, b, j, b_i_t, sun_i, gyro_r
 
 @njit(cache=True, inline="always")
 def _magnetorquer_law(magnetorquers, momentum_law, mag_on, mode, b, j, t_ob, magnetometer_rec, magnetic_field_rec, wheels_rec,
-                      law_memory, m_cmd, dipole, magnetorquers_rec):
-    """The magnetorquer law from the magnetometer and the tachometers (B-dot when detumbling,
+                      q_bi_est, law_memory, m_cmd, dipole, magnetorquers_rec):
+    """The magnetorquer law from the magnetometer, the tachometers and the estimated attitude (B-dot when detumbling,
     momentum dumping when active, no dipole when passive), within the dipole limits; t_ob: on-board time."""
     if mag_on:
         momentum_law_into(momentum_law, mode == MODE_DETUMBLE, b, t_ob, magnetic_field_rec.b_b_meas[b, j],
-                          magnetometer_rec.mag_valid[b, j] != 0.0, wheels_rec.wheel_speed_meas[b, j], law_memory, m_cmd)
+                          magnetometer_rec.mag_valid[b, j] != 0.0, wheels_rec.wheel_speed_meas[b, j], q_bi_est, law_memory,
+                          m_cmd)
         if mode != MODE_ACTIVE and mode != MODE_DETUMBLE:  # passive: no dipole
             m_cmd[:] = 0.0
     saturate_dipole_into(magnetorquers, b, m_cmd, dipole)

@@ -294,6 +294,10 @@ class DumpingLawSpec(Strict):
 
     type: Literal["dumping"]
     gain_per_s: float = Field(gt=0, description="k in m = k (dh x b) / |b|^2: the rate the momentum error decays at")
+    bias_frame: Literal["body", "inertial"] = Field(
+        "body", description="DESIGN OPTION: 'inertial' holds the wheels' bias momentum as an inertial vector (the momentum "
+                            "they carry at q_bi = [0, 0, 0, 1]), seen through the estimated attitude (adcs.fsw.momentum); "
+                            "'body' (default): the bias in the body frame")
 
 
 class BdotLawSpec(Strict):

@@ -11,6 +11,9 @@ From the recorded signals only (adcs.core.signals), per batch member:
   largest excursion past the target along the slew's axis, as a fraction of the slew;
 - thruster firings: the pointing error at each firing (AC.17's measure): RMS, max, mean, std
   and the fraction within 5 deg.
+- wheel drop-out dwell (given each wheel's stiction speed): per wheel, the fraction of the
+  samples with |Omega_i| below it, the band where the Sinclair wheel's delivered speed drops out
+  (reference section 5: wheels should run with |speed| > 10 rad/s), from the true wheel speeds.
 :func:`headline` picks the figures a reviewer asks for first (the Markdown matrix shows them).
 """
 
@@ -22,10 +25,14 @@ from adcs.core.signals import Signals
 from verify.metrics import settling_time
 
 
-def findings(signals: Signals, member: int = 0) -> dict:
-    """The findings of one member as plain floats and lists (JSON-friendly; radians and seconds)."""
+def findings(signals: Signals, member: int = 0, drop_out_speed_rad_s=None) -> dict:
+    """The findings of one member as plain floats and lists (JSON-friendly; radians and seconds);
+    drop_out_speed_rad_s (W,): each wheel's stiction speed (None, or none above 0: no dwell)."""
     t = signals.t_s
     out: dict = {}
+    dwell = drop_out_dwell(signals, drop_out_speed_rad_s, member)
+    if dwell is not None:
+        out["wheel_drop_out"] = dwell
     if "determination_error" in signals and "nees" in signals and np.any(signals["nees"][member] != 0):
         err = signals["determination_error"][member]
         out["determination"] = {"rms_rad": _rms(err), "max_rad": float(err.max())}
@@ -78,6 +85,18 @@ def findings(signals: Signals, member: int = 0) -> dict:
     return out
 
 
+def drop_out_dwell(signals: Signals, drop_out_speed_rad_s, member: int = 0) -> dict | None:
+    """Per wheel, the fraction of the run's samples with |Omega_i| < its drop-out (stiction)
+    speed, from the true ``wheel_speed``; None without wheels or without a drop-out band."""
+    if drop_out_speed_rad_s is None or "wheel_speed" not in signals:
+        return None
+    band = np.asarray(drop_out_speed_rad_s, dtype=float)
+    if band.size == 0 or not np.any(band > 0):
+        return None
+    speed = np.abs(signals["wheel_speed"][member])  # (T, W)
+    return {"speed_rad_s": band.tolist(), "fraction": np.mean(speed < band, axis=0).tolist()}
+
+
 def _rms(x) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if np.size(x) else float("nan")
 
@@ -104,6 +123,9 @@ def headline(found: dict) -> dict[str, str]:
             rows["their settling time median / max [s]"] = f"{np.median(settled):.0f} / {max(settled):.0f}"
         over = [100 * x["overshoot_fraction"] for x in slews]
         rows["slew overshoot mean / max [%]"] = f"{np.mean(over):.1f} / {max(over):.1f}"
+    dwell = found.get("wheel_drop_out")
+    if dwell:
+        rows["wheel drop-out dwell (|speed| < stiction) per wheel [%]"] = " / ".join(f"{100 * x:.1f}" for x in dwell["fraction"])
     target = found.get("target")
     if target:
         rows["target sign flips; error-quaternion jumps > 0.5"] = f"{target['sign_flips']}; {target['error_quaternion_jumps_over_0.5']}"
@@ -147,6 +169,11 @@ def findings_text(found: dict) -> str:
         for s in slews:
             lines.append(f"                        {s['time_s']:8.1f}  {deg(s['step_rad']):10.2f}  {str(s['settled']):>7}  {s['settling_time_s']:10.1f}"
                          f"  {100 * s['overshoot_fraction']:12.1f}")
+    if "wheel_drop_out" in found:
+        dwell = found["wheel_drop_out"]
+        lines.append("wheel drop-out dwell (fraction of the run with |speed| below the stiction speed): "
+                     + ", ".join(f"wheel {i + 1} {100 * x:.1f} % (< {v:g} rad/s)"
+                                 for i, (x, v) in enumerate(zip(dwell["fraction"], dwell["speed_rad_s"]))))
     if "firings" in found:
         f = found["firings"]
         lines.append(f"thruster pointing at {f['count']} firings: RMS {deg(f['rms_rad']):.3f} deg, max {deg(f['max_rad']):.3f} deg")
