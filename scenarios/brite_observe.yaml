@@ -1,12 +1,12 @@
 # BRITE active operations over three orbits (reference section 10): each orbit a slew to a new
-# inertially fixed star field and a 15 min observation of it. PID controller, wheels biased at
+# inertially fixed star field and a 15 min observation of it (in the orbit's eclipse). PID controller, wheels biased at
 # 40 rad/s, magnetorquer momentum dumping, every disturbance on. Requirements AC.10-AC.13 and
 # DET-BRITE (requirements/brite.yaml). Sources: GNB ADCS reference sections 1, 4-10. Every
 # figure the source does not give is marked ASSUMPTION with its reason.
 name: brite_observe
 description: >
   Three orbits (17,700 s) of BRITE-Toronto's orbit: at the start of each orbit a slew to a new
-  star field, 25 min later a 15 min observation; star tracker, sun sensors, magnetometer, the
+  star field, a 15 min observation of it in the orbit's eclipse; payload-bay star tracker, sun sensors, magnetometer, the
   cascaded EKF, PID control, magnetorquer dumping, all disturbances.
 
 spacecraft:
@@ -35,28 +35,35 @@ spacecraft:
     - {<<: *wheel, axis_b: [0, 0, 1]}
   # Sensors of the GNB bus at their reference defaults (reference section 4; each figure the
   # reference does not give is an ASSUMPTION stated in adcs/sensors/*.py). BRITE carries a star
-  # tracker (70 arcsec per axis; boresight +Z, sun and Earth exclusions: ASSUMPTIONS there),
-  # no gyros. The EKF below reads them; the dumping law reads the magnetometer and the
-  # wheel tachometers.
+  # tracker (70 arcsec per axis; sun and Earth exclusions: ASSUMPTIONS there), no gyros. The EKF
+  # below reads them; the dumping law reads the magnetometer and the wheel tachometers.
   sensors:
     # The magnetometer calibration the flight software uses (believed_*; adcs/sensors/magnetometer.py).
     # ASSUMPTION: the calibration recovered the default mounting errors (0.5 deg per axis, ~1 uT bias)
     # exactly; the source's three-point method is good to about +-1 deg (reference section 4).
     magnetometer: {believed_misalignment_deg: [0.5, -0.5, 0.5], believed_bias_ut: [1.0, -1.0, 0.5]}
     sun_sensors: {}
-    star_tracker: {}
+    # The tracker sits in the payload bay with the telescope (reference section 11), co-aligned
+    # with it (+X, as scenarios/reference/brite_source*.yaml): it sees the star field whenever the
+    # telescope does. Unlike the source's "simple noise" it keeps the realistic exclusions (the
+    # defaults of adcs/sensors/star_tracker.py, ASSUMPTIONS there: 30 deg from the sun, 20 deg
+    # above the Earth's limb): outside the observations it may be blinded, and that stays visible.
+    star_tracker: {boresight_b: [1, 0, 0]}
   # ASSUMPTION: 0.2 A m^2 per axis, typical of nanosatellite torque rods and coils; the
   # reference says only that three orthogonal magnetorquers dump momentum.
   magnetorquers: {max_dipole_a_m2: 0.2}
 
 
 body_axes:
-  # ASSUMPTION: the telescope looks along +X, perpendicular to the star tracker's +Z boresight
-  # (the reference gives neither).
+  # ASSUMPTION: the telescope looks along +X (the reference does not say); the tracker shares it.
   telescope: [1, 0, 0]
 
 initial:
-  attitude: {quaternion: [0, 0, 0, 1]}
+  # ASSUMPTION: the run starts 60 deg (about body +Z) from the first field, as the earlier fields'
+  # first slew did. From [0, 0, 0, 1] the first field is a 175 deg slew, and the PID's integral was
+  # still unwinding through the first observation (AC.11's 60 s excursion 7.4 arcmin there, 2.2-2.3 in
+  # the others).
+  attitude: {quaternion: [0.09121, -0.036756, -0.783644, 0.613377]}
   rate_deg_s: [0, 0, 0]
   wheel_speed_rad_s: bias
 
@@ -87,22 +94,36 @@ flight_software:
     overshoot_pct: 5.0
     axis_spread: 0.05     # axes designed for Ts, 0.95 Ts, 0.90 Ts to avoid repeated poles
 
-# ASSUMPTION: the star fields (the reference names none): three attitudes 50-70 deg apart, one
-# per orbit of 5874 s (97.9 min), each held from its slew to the next.
+# ASSUMPTION: the star fields (the reference names none): three inertially fixed fields, one per
+# orbit of 5874 s (97.9 min), each held from its slew to the next, chosen to be observable (reference
+# section 10: away from the sun, above the Earth's limb) through their observation and through the
+# rest of the eclipse they are held in, so that the payload-bay tracker reads in every eclipse
+# (the sun sensors cover the day). Each is the anti-sun orbit normal n tilted by theta towards
+# cos(phi) r + sin(phi) v (r the zenith and v the along-track direction at the observation's
+# middle): (theta, phi) = (20, 30), (40, 30), (30, 60) deg, slews of 20-21 deg between them.
+# Through each observation the telescope stays 146-166 deg from the sun and 27-47 deg above the
+# Earth's limb, and through the eclipse it is held in at least 25 deg above it (clear of the
+# tracker's 20 deg margin): from BRITE-Toronto's TLE and the almanac (adcs.environment, the run's
+# own timeline), confirmed on the recorded flight (the tracker reads through every observation).
+# The telescope (+X) points at the field; the roll keeps body +Z nearest inertial +Z.
+# (Observing in daylight instead, a field high enough above the limb then is below it half an
+# orbit later: the tracker was blind in every eclipse, and without gyros the filter's error grew
+# to 5 deg RMS there, 22 deg at most, the next slew starting from it.)
 targets:
   - time_s: 300.0
-    attitude: {axis: [0, 0, 1], angle_deg: 60}
+    attitude: {quaternion: [0.097368, 0.013773, -0.985344, 0.139378]}
   - time_s: 6174
-    attitude: {axis: [1, 1, 0], angle_deg: 50}
+    attitude: {quaternion: [0.11025, 0.036395, -0.943174, 0.311357]}
   - time_s: 12048
-    attitude: {axis: [0, 1, 1], angle_deg: -40}
+    attitude: {quaternion: [-0.018931, -0.004117, -0.976972, 0.212486]}
 
-# One 15 min observation per orbit (reference section 10), starting 25 min after each slew
-# (ASSUMPTION: the slew and settling allowance, inside AC.13's budget).
+# One 15 min observation per orbit (reference section 10). ASSUMPTION: each in the orbit's eclipse
+# (from 4649, 10523 and 16398 s), starting about 100 s after it begins: star photometry without
+# stray sunlight, and the tracker sees the field.
 observations:
-  - {start_s: 1800.0, duration_s: 900.0}
-  - {start_s: 7674, duration_s: 900.0}
-  - {start_s: 13548, duration_s: 900.0}
+  - {start_s: 4743, duration_s: 900.0}
+  - {start_s: 10617, duration_s: 900.0}
+  - {start_s: 16491, duration_s: 900.0}
 
 environment:
   orbit:

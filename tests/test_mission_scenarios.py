@@ -79,7 +79,11 @@ def mission(request, tmp_path_factory):
     name = request.param
     tmp = tmp_path_factory.mktemp(name.removesuffix(".yaml"))
     data = yaml.safe_load((ROOT / "scenarios" / name).read_text())
-    data["simulation"]["duration_s"] = 400.0 if name.startswith("canx45") else 2400.0  # BRITE: past its first observation
+    if name.startswith("canx45"):
+        data["simulation"]["duration_s"] = 400.0
+    else:  # BRITE: past its first observation (or 2400 s without one)
+        first = min(((o["start_s"] + o["duration_s"]) for o in data.get("observations", [])), default=2340.0)
+        data["simulation"]["duration_s"] = first + 60.0
     for ref in data["requirements"]:
         ref["file"] = str(ROOT / "requirements" / Path(ref["file"]).name)
     path = tmp / name
