@@ -21,7 +21,7 @@ spacecraft:
   wheels:               # three orthogonal wheels (reference section 5)
     - &wheel
       axis_b: [1, 0, 0]
-      rotor_inertia_kg_m2: 5.16e-5      # reference section 5
+      preset: sinclair_rw               # rotor 5.16e-5 kg m^2, 7 s torque loop, drop-out below 10 rad/s (reference section 5)
       # ASSUMPTION: the source gives no maximum torque or speed. 2 mN m and 6000 rpm
       # (5.16e-5 kg m^2 x 628 rad/s = 32 mN m s) are typical of a 30 mN m s nanosatellite wheel.
       max_torque_mn_m: 2.0
@@ -41,8 +41,8 @@ spacecraft:
     # The magnetometer calibration the flight software uses (believed_*; adcs/sensors/magnetometer.py).
     # ASSUMPTION: the calibration recovered the default mounting errors (0.5 deg per axis, ~1 uT bias)
     # exactly; the source's three-point method is good to about +-1 deg (reference section 4).
-    magnetometer: {believed_misalignment_deg: [0.5, -0.5, 0.5], believed_bias_ut: [1.0, -1.0, 0.5]}
-    sun_sensors: {}
+    magnetometer: {preset: gnb_magnetometer, believed_misalignment_deg: [0.5, -0.5, 0.5], believed_bias_ut: [1.0, -1.0, 0.5]}
+    sun_sensors: {preset: gnb_sun_sensors}
     star_tracker: {}
   # ASSUMPTION: 0.2 A m^2 per axis, typical of nanosatellite torque rods and coils; the
   # reference says only that three orthogonal magnetorquers dump momentum.

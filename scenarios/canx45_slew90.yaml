@@ -20,7 +20,7 @@ spacecraft:
   wheels:               # three orthogonal wheels (reference section 5)
     - &wheel
       axis_b: [1, 0, 0]
-      rotor_inertia_kg_m2: 5.16e-5      # reference section 5
+      preset: sinclair_rw               # rotor 5.16e-5 kg m^2, 7 s torque loop, drop-out below 10 rad/s (reference section 5)
       # ASSUMPTION: the source gives no maximum torque or speed. 2 mN m and 6000 rpm
       # (5.16e-5 kg m^2 x 628 rad/s = 32 mN m s) are typical of a 30 mN m s nanosatellite wheel.
       max_torque_mn_m: 2.0

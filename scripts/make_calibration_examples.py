@@ -23,11 +23,12 @@ from adcs.sensors.sun_sensors import FineSunSensorConfig
 
 OUT = Path(__file__).resolve().parent.parent / "examples" / "calibration"
 UT = to_si(1.0, "uT")
-MAG = MagnetometerConfig(gain_counts_per_ut=(20.3, 19.6, 10.2), misalignment_deg=(0.5, -0.5, 0.5), bias_ut=(1.0, -1.0, 0.5))
+MAG = MagnetometerConfig(preset="gnb_magnetometer", gain_counts_per_ut=(20.3, 19.6, 10.2), misalignment_deg=(0.5, -0.5, 0.5), bias_ut=(1.0, -1.0, 0.5))
 FSS = FineSunSensorConfig(gap_mm=0.93, origin_offset_px=(3.3, -2.1))
 FSS_TILT_DEG = (0.4, -0.3)
-GYRO = GyroConfig(scale_factor_error=(0.012, -0.008, 0.005))
-WHEEL = dict(axis_b=(1.0, 0.0, 0.0), rotor_inertia_kg_m2=5.16e-5, max_torque_mn_m=1.0, max_speed_rpm=6000.0,
+GYRO = GyroConfig(preset="adis16251", scale_factor_error=(0.012, -0.008, 0.005))
+# the Sinclair wheel (its rotor and its drop-out below 10 rad/s), its torque-loop lag off for the bench
+WHEEL = dict(preset="sinclair_rw", axis_b=(1.0, 0.0, 0.0), max_torque_mn_m=1.0, max_speed_rpm=6000.0,
              viscous_damping_n_m_s=1.2e-7, coulomb_friction_mn_m=1e-4, speed_noise_rad_s=0.05, speed_lsb_rad_s=0.01,
              torque_loop_settling_s=None)
 

@@ -56,7 +56,7 @@ def refused(capsys, args, out):
 # (file, old text, new text, field reported, words of the message, text on the line reported)
 CASES = {
     "inf inertia": (SLEW, "- [0.0470, 0.0012, -0.0008]", "- [.inf, 0.0012, -0.0008]", "spacecraft.inertia_kg_m2[0][0]", "finite", None),
-    "nan rotor inertia": (SLEW, "rotor_inertia_kg_m2: 5.16e-5", "rotor_inertia_kg_m2: .nan", "spacecraft.wheels[0].rotor_inertia_kg_m2", "finite", None),
+    "nan rotor inertia": (SLEW, "max_torque_mn_m: 2.0", "rotor_inertia_kg_m2: .nan\n      max_torque_mn_m: 2.0", "spacecraft.wheels[0].rotor_inertia_kg_m2", "finite", None),
     "inf bias speed": (SLEW, "bias_speed_rad_s: 25.0", "bias_speed_rad_s: .inf", "spacecraft.wheels[0].bias_speed_rad_s", "finite", None),
     "nan damping": (SLEW, "viscous_damping_n_m_s: 1.0e-7", "viscous_damping_n_m_s: .nan", "spacecraft.wheels[0].viscous_damping_n_m_s", "finite", None),
     "inf torque limit": (SLEW, "max_torque_mn_m: 2.0", "max_torque_mn_m: .inf", "spacecraft.wheels[0].max_torque_mn_m", "finite", None),
@@ -79,7 +79,9 @@ CASES = {
     "settling faster than deadbeat": (SLEW, "settling_time_s: 30.0", "settling_time_s: 1e-300", "flight_software.controller.settling_time_s", "two control periods", None),
     "one wheel": (SLEW, "    - {<<: *wheel, axis_b: [0, 1, 0]}\n    - {<<: *wheel, axis_b: [0, 0, 1]}\n", "", "spacecraft.wheels", "span only 1", "wheels:"),
     "parallel wheel axes": (SLEW, "axis_b: [0, 1, 0]}", "axis_b: [-1, 0, 0]}", "spacecraft.wheels", "span only 2", "wheels:"),
-    "rotors heavier than the body": (SLEW, "rotor_inertia_kg_m2: 5.16e-5", "rotor_inertia_kg_m2: 0.5", "spacecraft.wheels", "positive definite", "wheels:"),
+    "rotors heavier than the body": (SLEW, "max_torque_mn_m: 2.0", "rotor_inertia_kg_m2: 0.5\n      max_torque_mn_m: 2.0", "spacecraft.wheels", "positive definite", "wheels:"),
+    "unknown wheel preset": (SLEW, "preset: sinclair_rw ", "preset: sinclair_wr ", "spacecraft.wheels[0].preset", "did you mean 'sinclair_rw'?", None),
+    "unknown gyro preset": (ORBIT, "preset: adis16251", "preset: adis16521", "spacecraft.sensors.gyro.preset", "did you mean 'adis16251'?", None),
     "wheel speeds of the wrong length": (SLEW, "wheel_speed_rad_s: bias", "wheel_speed_rad_s: [1, 2]", "initial.wheel_speed_rad_s", "2 entries for 3 wheels", None),
     "repeated requirement id": (SLEW, "ids: [AC.16]", "ids: [AC.16, AC.16]", "requirements[0].ids[1]", "listed twice", None),
     "unknown TLE name": (ORBIT, "tle_name: CANX-2 (2024", "tle_name: CANX-9", "environment.orbit.tle_name", "matches none of", None),

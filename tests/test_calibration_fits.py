@@ -213,7 +213,7 @@ def test_the_filter_table_lists_every_setting_and_the_sources_choice():
 
 
 def wheel_spec(**change) -> WheelSpec:
-    base = dict(axis_b=(1, 0, 0), rotor_inertia_kg_m2=5.16e-5, max_torque_mn_m=1.0, max_speed_rpm=6000.0,
+    base = dict(preset="sinclair_rw", axis_b=(1, 0, 0), max_torque_mn_m=1.0, max_speed_rpm=6000.0,  # its drop-outs
                 viscous_damping_n_m_s=1.2e-7, friction_compensation=False, coulomb_friction_mn_m=1e-4,
                 speed_noise_rad_s=0.05, speed_lsb_rad_s=0.01, torque_loop_settling_s=None)
     return WheelSpec(**(base | change))

@@ -32,7 +32,7 @@ def _no_lag(d):
 
 
 def _gyro_bias_10x(d):  # the reference's in-run and on-off bias stds (0.07, 0.025 deg/s) x 10
-    d["spacecraft"]["sensors"]["gyro"] = {"in_run_bias_std_deg_s": 0.7, "on_off_bias_std_deg_s": 0.25}
+    d["spacecraft"]["sensors"]["gyro"] = {"preset": "adis16251", "in_run_bias_std_deg_s": 0.7, "on_off_bias_std_deg_s": 0.25}
 
 
 def _no_bias_states(d):

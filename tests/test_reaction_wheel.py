@@ -1,5 +1,6 @@
 """The Sinclair wheel model (adcs.actuators.reaction_wheel): torque-loop lag, Coulomb friction,
 low-speed drop-outs, tachometer; and momentum conservation with all of it on in a real flight.
+The Sinclair wheel is a preset (``preset: sinclair_rw``); a wheel without one is ideal.
 
 The kernels are called directly, substep by substep, as the frame loop calls them."""
 
@@ -10,6 +11,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from adcs.actuators.reaction_wheel import (
+    WHEEL_PRESETS,
     drive_from_config,
     member_drive,
     torque_loop_discretisation,
@@ -23,9 +25,18 @@ from adcs.scenario.schema import WheelSpec
 DT = 0.1
 
 
+BARE = dict(axis_b=(1, 0, 0), rotor_inertia_kg_m2=5.16e-5, max_torque_mn_m=2.0, max_speed_rpm=6000,
+            viscous_damping_n_m_s=0.0)
+# what a wheel stating only axis, inertia, limits and damping got before the Sinclair wheel became a
+# preset (the schema's defaults up to commit 0aae88b)
+BEFORE_THE_PRESET = dict(torque_loop_settling_s=7.0, torque_loop_damping_ratio=0.7, stiction_speed_rad_s=10.0,
+                         stiction_period_s=2.0)
+
+
 def wheel(**overrides):
-    spec = dict(axis_b=(1, 0, 0), rotor_inertia_kg_m2=5.16e-5, max_torque_mn_m=2.0, max_speed_rpm=6000,
-                viscous_damping_n_m_s=0.0, friction_compensation=False)
+    """The Sinclair wheel, bare motor (no friction compensation), and ``overrides``."""
+    spec = dict(BARE, preset="sinclair_rw", friction_compensation=False)
+    spec.pop("rotor_inertia_kg_m2")  # the preset's
     return WheelSpec(**(spec | overrides))
 
 
@@ -92,6 +103,50 @@ def test_low_speed_drop_outs_follow_the_square_wave_below_10_rad_s():
     np.testing.assert_array_equal(slow, 1e-3 * on)
     np.testing.assert_array_equal(delivered(drive, 1e-3, 10.5, 4.0)[:, 0], 1e-3)
     np.testing.assert_array_equal(delivered(drive, 1e-3, -9.5, 4.0)[:, 0], 1e-3 * on)
+
+
+def test_a_bare_wheel_is_ideal_no_lag_and_no_drop_out():
+    """A wheel without a preset delivers the commanded torque at once, at any speed (issue 21 item 8:
+    the Sinclair quirks come by name only)."""
+    spec = WheelSpec(**BARE)
+    assert spec.preset is None and spec.torque_loop_settling_s is None and spec.stiction_speed_rad_s == 0.0
+    drive = drive_of(spec)
+    for speed in (5.0, 0.0, -9.5, 30.0):  # the Sinclair wheel drops out below 10 rad/s
+        np.testing.assert_array_equal(delivered(drive, 1e-3, speed, 4.0)[:, 0], 1e-3)
+    reading = np.zeros(1)
+    wheel_speed_reading_into(drive, member_keys(0, [0])[0], 3, np.array([5.0]), 1.5, reading)  # an "off" half period
+    assert reading[0] == 5.0
+
+
+def test_the_sinclair_preset_flies_the_previous_default_wheel_bit_for_bit():
+    """``preset: sinclair_rw`` gives every drive array, and the torque delivered through a step and a
+    drop-out, exactly as the former defaults did."""
+    preset = WheelSpec(**BARE, preset="sinclair_rw")
+    before = WheelSpec(**BARE, **BEFORE_THE_PRESET)
+    assert preset.model_dump(exclude={"preset"}) == before.model_dump(exclude={"preset"})
+    a, b = drive_of(preset), drive_of(before)
+    for name, x, y in zip(a._fields, a, b):
+        assert np.asarray(x).tobytes() == np.asarray(y).tobytes(), name
+    for speed in (50.0, 5.0):
+        np.testing.assert_array_equal(delivered(a, 1e-3, speed, 20.0), delivered(b, 1e-3, speed, 20.0))
+    assert delivered(a, 1e-3, 50.0, 1.0)[0, 0] < 1e-4  # the 7 s lag: a step is far from delivered after 0.1 s
+    np.testing.assert_array_equal(delivered(a, 1e-3, 5.0, 2.0)[10:, 0], 0.0)  # off in the second second
+
+
+def test_a_stated_key_overrides_the_preset_and_the_rest_stay_the_presets():
+    spec = wheel(stiction_speed_rad_s=4.0, torque_loop_settling_s=None)
+    assert (spec.stiction_speed_rad_s, spec.torque_loop_settling_s) == (4.0, None)
+    sinclair = WHEEL_PRESETS["sinclair_rw"]
+    assert spec.rotor_inertia_kg_m2 == sinclair.value_of("rotor_inertia_kg_m2") == 5.16e-5
+    assert spec.stiction_period_s == sinclair.value_of("stiction_period_s")
+    drive = drive_of(spec)
+    np.testing.assert_array_equal(delivered(drive, 1e-3, 5.0, 4.0)[:, 0], 1e-3)  # 5 rad/s: above the stated 4
+    assert WheelSpec(**BARE, preset="sinclair_rw_first_tuning").torque_loop_settling_s == 40.0
+
+
+def test_an_unknown_preset_names_the_known_ones_and_the_closest():
+    with pytest.raises(ValueError, match=r"unknown wheel preset 'sinclair'.*did you mean 'sinclair_rw'"):
+        WheelSpec(**BARE, preset="sinclair")
 
 
 def test_coulomb_friction_opposes_the_spin_and_the_loop_compensates_it():

@@ -131,8 +131,15 @@ def test_parameters_of_the_slew_give_line_comment_and_assumption():
     inertia = rows["spacecraft.inertia_kg_m2"]  # a matrix is one leaf; its comment is the block above
     assert inertia["line"] == 16 and inertia["assumption"] and len(inertia["value"]) == 3
     assert rows["spacecraft.wheels[0].axis_b"] == {"path": "spacecraft.wheels[0].axis_b", "value": [1.0, 0.0, 0.0],
-                                                   "assumption": False, "comment": "", "line": 22, "source": None}
-    assert rows["spacecraft.wheels[0].rotor_inertia_kg_m2"]["comment"] == "reference section 5"
+                                                   "assumption": False, "comment": "", "line": 22, "source": None,
+                                                   "preset": None}
+    inertia = rows["spacecraft.wheels[0].rotor_inertia_kg_m2"]  # the Sinclair preset's value, not written in the file
+    assert (inertia["value"], inertia["line"]) == (5.16e-5, None)
+    assert inertia["comment"] == "from preset sinclair_rw: rotor inertia Is (reference section 5)"
+    stiction = rows["spacecraft.wheels[2].stiction_speed_rad_s"]
+    assert stiction["value"] == 10.0 and stiction["comment"].startswith("from preset sinclair_rw: below 10 rad/s")
+    assert rows["spacecraft.wheels[1].stiction_period_s"]["assumption"]  # the preset's ASSUMPTION is reported as one
+    assert rows["spacecraft.wheels[0].preset"]["value"] == "sinclair_rw" and rows["spacecraft.wheels[0].preset"]["line"] == 23
     default = rows["spacecraft.wheels[0].friction_compensation"]  # not written in the file
     assert default["line"] is None and not default["assumption"] and default["comment"] == ""
     merged = rows["spacecraft.wheels[2].max_torque_mn_m"]  # '<<: *wheel' inherits the anchor's line and comment

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from adcs.scenario.catalogue import selected_presets
 from verify.provenance import git_state
 from verify.report.parameters import effective_parameters
 
@@ -27,6 +28,7 @@ class RunRecord:
     controller_design: str | None  # adcs.fsw.design's summary, None without a designed controller
     parameters: list  # verify.report.parameters.effective_parameters
     git: dict | None  # verify.provenance.git_state of the scenario's directory
+    presets: dict = field(default_factory=dict)  # adcs.scenario.catalogue.selected_presets: {part: its named hardware}
     results: list = field(default_factory=list)  # verify.verdicts.BatchVerdict per selected requirement
     findings: dict = field(default_factory=dict)  # verify.report.findings
     signals_members: list = field(default_factory=lambda: [0])  # the members the kept signals hold
@@ -42,6 +44,7 @@ class RunRecord:
             name=name, scenario=str(plan.path), scenario_sha256=scenario_sha256, seed=plan.seed,
             spacecraft=plan.scenario.spacecraft.name, description=plan.scenario.description, members=plan.members,
             member=plan.member, selected=plan.selected, parameters=effective_parameters(plan.scenario, plan.path),
+            presets=selected_presets(plan.scenario.spacecraft),
             git=git_state(plan.path.resolve().parent),
             controller_design=None if built.design is None else built.design.summary(),
         )

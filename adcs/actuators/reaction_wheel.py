@@ -26,6 +26,10 @@ Model, per wheel, over one RK4 substep of length dt (the simulator holds the res
   T_c sgn(Omega) is held over the substep with the sign at its start.
 - Measured speed (wheel tachometer): Omega + white noise, quantised, 0 while dropped out.
 
+A wheel without a preset is ideal: no lag, no drop-out (stiction_speed 0), friction compensated.
+The Sinclair wheel's quirks come by name, ``preset: sinclair_rw`` (:data:`WHEEL_PRESETS`,
+adcs.core.presets; stated keys override the preset's).
+
 Sign convention: a positive motor torque accelerates the rotor along its spin axis a; the
 spacecraft body receives the reaction -a tau_m.
 """
@@ -44,9 +48,24 @@ from adcs.core import derived_cache
 from adcs.core.batching import batched
 from adcs.core.channels import ChannelSpec
 from adcs.core.noise import normal
+from adcs.core.presets import Preset, catalogue_of
 from adcs.core.units import MILLI, RPM
 
 STREAM = 5001  # noise stream of the wheel tachometers (adcs.core.noise)
+
+_SINCLAIR = {
+    "rotor_inertia_kg_m2": (5.16e-5, "rotor inertia Is (reference section 5)"),
+    "torque_loop_settling_s": (7.0, "the re-tuned torque loop settles in about 7 s (reference section 5)"),
+    "torque_loop_damping_ratio": (0.7, "ASSUMPTION: 0.7; the reference gives the loop's settling time, not its damping"),
+    "stiction_speed_rad_s": (10.0, "below 10 rad/s the wheel drops out on and off (reference section 5)"),
+    "stiction_period_s": (2.0, "ASSUMPTION: 2 s period of the drop-out square wave; not in the reference"),
+}
+WHEEL_PRESETS = catalogue_of(
+    Preset("sinclair_rw", "the Sinclair wheel of the GNB bus, its torque loop re-tuned (reference section 5)", _SINCLAIR),
+    Preset("sinclair_rw_first_tuning", "the Sinclair wheel with its first torque-loop tuning (reference section 5)",
+           _SINCLAIR | {"torque_loop_settling_s": (40.0, "the first tuning settled in about 40 s and destabilised "
+                                                         "the 50 s spacecraft controller (reference section 5)")}),
+)
 
 
 class WheelDrive(NamedTuple):

@@ -16,7 +16,9 @@ import numpy as np
 from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 
 from adcs.core.attitude import quat_from_axis_angle
+from adcs.actuators.reaction_wheel import WHEEL_PRESETS
 from adcs.core.loader import ConfigModel as Strict, FieldError
+from adcs.core.presets import merged
 from adcs.core.schedule import strictly_ascending
 from adcs.core.units import DEG
 from adcs.dynamics import physical_inertia
@@ -81,9 +83,15 @@ IDENTITY = AttitudeSpec(quaternion=(0.0, 0.0, 0.0, 1.0))
 
 
 class WheelSpec(Strict):
-    """One reaction wheel (reference section 5). The source gives no maximum torque or speed:
-    a scenario states them as assumptions."""
+    """One reaction wheel (reference section 5). Without a preset the wheel is ideal: the command
+    is delivered at once, no drop-out near zero speed, friction compensated. ``preset:
+    sinclair_rw`` (adcs.actuators.reaction_wheel.WHEEL_PRESETS) brings the Sinclair wheel's
+    rotor inertia, torque-loop lag and low-speed drop-out; every key stated beside it overrides
+    the preset's value. The source gives no maximum torque or speed: a scenario states them as
+    assumptions."""
 
+    preset: str | None = Field(None, description="a named wheel (adcs.actuators.reaction_wheel.WHEEL_PRESETS); "
+                                                 "absent: the ideal wheel")
     axis_b: Vec3 = Field(description="spin axis in body axes (normalised on build)")
     rotor_inertia_kg_m2: float = Field(gt=0)
     max_torque_mn_m: float = Field(gt=0)
@@ -94,10 +102,10 @@ class WheelSpec(Strict):
         True, description="the wheel's torque loop supplies B Omega so the command is the net torque"
     )
     torque_loop_settling_s: float | None = Field(
-        7.0, gt=0,
+        None, gt=0,
         description="2 % settling time of the wheel's torque loop (a second-order lag of the commanded "
                     "torque): 7 s for the re-tuned Sinclair wheel, about 40 s for its first tuning "
-                    "(reference section 5); null: the command is delivered at once",
+                    "(reference section 5); null (the ideal wheel's): the command is delivered at once",
     )
     torque_loop_damping_ratio: float = Field(
         0.7, gt=0, lt=2,
@@ -109,9 +117,10 @@ class WheelSpec(Strict):
                     "compensates it like B Omega when friction_compensation is on",
     )
     stiction_speed_rad_s: float = Field(
-        10.0, ge=0,
+        0.0, ge=0,
         description="below this speed the delivered torque and the speed reading are zeroed on and off "
-                    "by a square wave (reference section 5: on-off telemetry at low speed)",
+                    "by a square wave (reference section 5: on-off telemetry at low speed, 10 rad/s for the "
+                    "Sinclair wheel); 0 (the ideal wheel's): no drop-out",
     )
     stiction_period_s: float = Field(
         2.0, gt=0, description="ASSUMPTION: 2 s period (half on, half off) of that square wave; not in the reference"
@@ -123,6 +132,7 @@ class WheelSpec(Strict):
         0.0, ge=0, description="ASSUMPTION: 0 (no quantisation); step of the measured wheel speed"
     )
 
+    _preset = model_validator(mode="before")(lambda data: merged(data, WHEEL_PRESETS, "wheel"))
     _axis = field_validator("axis_b")(lambda v: _unit_vector_check(v, "axis_b"))
 
 

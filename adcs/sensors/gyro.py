@@ -46,6 +46,7 @@ from adcs.core.batching import batched
 from adcs.core.channels import ChannelSpec
 from adcs.core.loader import ConfigModel, FieldError
 from adcs.core.noise import normal
+from adcs.core.presets import Preset, catalogue_of, from_defaults, merged
 from adcs.core.units import DEG, MILLI
 
 __all__ = [
@@ -96,6 +97,7 @@ class GyroConfig(ConfigModel):
     """The three ADIS16251 rate gyros (reference section 4); values as in the reference unless
     marked ASSUMPTION."""
 
+    preset: str | None = Field(default=None, description="A named part (:data:`PRESETS`): adis16251.")
     enabled: bool = Field(default=True, description="Gyros fitted and read (CanX-4&5; BRITE has none).")
     noise_std_deg_s: float = Field(
         default=0.0064, ge=0.0, description="White noise std per axis at the filtered output (reference, measured).")
@@ -125,6 +127,8 @@ class GyroConfig(ConfigModel):
     sample_time_ms: float = Field(
         default=1000.0 / 256.0,
         description="Internal sample time ts, 3.906-11.718 ms in 1.953 ms steps (reference: 256 Hz chosen).")
+
+    _preset = model_validator(mode="before")(lambda data: merged(data, PRESETS, "gyro"))
 
     @field_validator("bartlett_n")
     @classmethod
@@ -170,6 +174,12 @@ class GyroConfig(ConfigModel):
         return {"scale_factor_error": IDEAL["scale_factor_error"] if stated is None else stated,
                 "lsb_deg_s": self.lsb_deg_s}
 
+
+#: the named gyros (adcs.core.presets): the model's defaults are the ADIS16251's figures
+PRESETS = catalogue_of(Preset("adis16251", "Analog Devices ADIS16251 rate gyros, N = 32 at 256 Hz (reference section 4)",
+                              from_defaults(GyroConfig, ("noise_std_deg_s", "in_run_bias_std_deg_s", "on_off_bias_std_deg_s",
+                                                         "on_off_hold_s", "scale_factor_error", "lsb_deg_s", "range_deg_s",
+                                                         "bartlett_n", "sample_time_ms"))))
 
 #: the flight software's scale-factor belief when the scenario states no calibration: no correction
 IDEAL = {"scale_factor_error": (0.0, 0.0, 0.0)}

@@ -41,6 +41,7 @@ from adcs.core.batching import batched
 from adcs.core.channels import ChannelSpec
 from adcs.core.loader import ConfigModel, FieldError
 from adcs.core.noise import normal
+from adcs.core.presets import Preset, catalogue_of, from_defaults, merged
 from adcs.core.units import DEG, to_si
 
 __all__ = [
@@ -79,6 +80,7 @@ class MagnetometerConfig(ConfigModel):
     """Magnetometer truth and the calibration the flight software believes (reference section 4).
     The reference gives the model but no values: every figure here is an ASSUMPTION."""
 
+    preset: str | None = Field(default=None, description="A named part (:data:`PRESETS`): gnb_magnetometer.")
     enabled: bool = Field(default=True, description="Magnetometer fitted and read.")
     mounting_q_sb: Vector4 = Field(
         default=(0.0, 0.0, 0.0, 1.0),
@@ -117,6 +119,8 @@ class MagnetometerConfig(ConfigModel):
         description="Readable fraction at the start of each period. ASSUMPTION: 0.8 (read for the first 8 s of "
                     "every 10 s); 1 reads every frame.")
 
+    _preset = model_validator(mode="before")(lambda data: merged(data, PRESETS, "magnetometer"))
+
     @field_validator("mounting_q_sb")
     @classmethod
     def _unit(cls, v: Vector4) -> Vector4:
@@ -153,6 +157,13 @@ class MagnetometerConfig(ConfigModel):
         return {name: ideal if getattr(self, f"believed_{name}") is None else getattr(self, f"believed_{name}")
                 for name, ideal in IDEAL.items()}
 
+
+#: the named magnetometers (adcs.core.presets): the model's defaults are the GNB magnetometer's assumed figures
+PRESETS = catalogue_of(Preset("gnb_magnetometer", "the GNB magneto-inductive magnetometer (reference section 4; the "
+                              "reference gives the model, not the values: each an ASSUMPTION)",
+                              from_defaults(MagnetometerConfig, ("gain_counts_per_ut", "misalignment_deg", "bias_ut",
+                                                                 "noise_std_counts", "availability_period_s",
+                                                                 "available_fraction"))))
 
 #: what the flight software believes of each calibrated quantity when the scenario states nothing:
 #: the datasheet gains (the schema's default), no misalignment, no bias

@@ -58,12 +58,13 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from adcs.core.batching import batched
 from adcs.core.channels import ChannelSpec
 from adcs.core.loader import ConfigModel
 from adcs.core.noise import normal
+from adcs.core.presets import Preset, catalogue_of, from_defaults, merged
 from adcs.core.units import DEG
 from adcs.environment.albedo import AU_M, SOLAR_IRRADIANCE_W_M2, AlbedoCells, albedo_cells, no_albedo
 
@@ -176,9 +177,20 @@ class AlbedoConfig(ConfigModel):
 class SunSensorsConfig(ConfigModel):
     """A fine and a coarse sun sensor on each of the six faces, and the albedo they see."""
 
+    preset: str | None = Field(default=None, description="Named parts (:data:`PRESETS`): gnb_sun_sensors.")
     fine: FineSunSensorConfig = Field(default_factory=FineSunSensorConfig)
     coarse: CoarseSunSensorConfig = Field(default_factory=CoarseSunSensorConfig)
     albedo: AlbedoConfig = Field(default_factory=AlbedoConfig)
+
+    _preset = model_validator(mode="before")(lambda data: merged(data, PRESETS, "sun sensor"))
+
+
+#: the named sun sensors (adcs.core.presets): the models' defaults are the GNB fine and coarse sensors' figures
+PRESETS = catalogue_of(Preset(
+    "gnb_sun_sensors", "the GNB pinhole fine sun sensor and photocell coarse sun sensor on each face (reference section 4)",
+    from_defaults(FineSunSensorConfig, ("gap_mm", "pixel_pitch_um", "pixels_per_axis", "fov_half_angle_deg",
+                                        "min_sunlit_fraction"), "fine.")
+    | from_defaults(CoarseSunSensorConfig, ("gain_counts_per_w_m2", "noise_counts"), "coarse.")))
 
 
 # ------------------------------------------------------------------------------- parameters

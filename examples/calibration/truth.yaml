@@ -1,5 +1,6 @@
 # The truths examples/calibration/*.csv were generated with (scripts/make_calibration_examples.py)
 magnetometer:
+  preset: gnb_magnetometer
   enabled: true
   mounting_q_sb:
   - 0.0
@@ -44,6 +45,7 @@ sun_sensor_rig_tilt_deg:
 - 0.4
 - -0.3
 gyro:
+  preset: adis16251
   enabled: true
   noise_std_deg_s: 0.0064
   in_run_bias_std_deg_s: 0.07
@@ -59,11 +61,11 @@ gyro:
   bartlett_n: 32
   sample_time_ms: 3.90625
 wheel:
+  preset: sinclair_rw
   axis_b:
   - 1.0
   - 0.0
   - 0.0
-  rotor_inertia_kg_m2: 5.16e-05
   max_torque_mn_m: 1.0
   max_speed_rpm: 6000.0
   viscous_damping_n_m_s: 1.2e-07

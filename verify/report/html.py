@@ -248,6 +248,7 @@ def _parameter_rows(parameters: list[dict], *, flag: bool) -> list[str]:
     rows = []
     for p in parameters:
         line = (f'<code>{escape(p["source"])}</code>' if p.get("source") else
+                f'preset <code>{escape(p["preset"])}</code>' if p.get("preset") else
                 "default" if p.get("line") is None else str(p["line"]))
         mark = '<span class="flag">ASSUMPTION</span>' if p.get("assumption") else ""
         cells = f'<td><code>{escape(p["path"])}</code></td><td><code>{escape(_value(p["value"]))}</code></td><td class="num">{line}</td>'
@@ -291,7 +292,8 @@ def _run(run: dict, figures: dict[str, bytes]) -> str:
     parts.append(_table(headers, _parameter_rows(assumptions, flag=False), attrs=' class="assumptions"') if assumptions
                  else '<p class="muted">No parameter is marked ASSUMPTION.</p>')
     parts.append("<h3>Effective parameters</h3>")
-    parts.append('<p class="muted">Every value the run used; "default": not written in the scenario file.</p>')
+    parts.append('<p class="muted">Every value the run used; "default": not written in the scenario file; "preset": '
+                 'from the named hardware preset (adcs.scenario.catalogue), not written in the file.</p>')
     parts.append(_table(["parameter", "value", "line", "assumption", "comment"], _parameter_rows(parameters, flag=True), attrs=' class="parameters"'))
     parts.append("</section>")
     return "\n".join(parts)

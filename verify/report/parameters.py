@@ -12,7 +12,9 @@ is not told of (no ``believed_*`` stated: adcs.scenario.schema.SensorsSpec.uncal
 assumption too, its comment saying what the flight software assumes instead. A value taken in
 from a calibration fragment (adcs.scenario.calibration_files) has ``source`` the fragment's
 path (relative to the scenario's directory where it lies below it) and ``line`` None; every
-other value has ``source`` None.
+other value has ``source`` None. A value a named preset supplies (``preset:``, adcs.scenario.catalogue)
+and the file does not write has ``preset`` the preset's name (else None) and the preset's note as its
+comment: ``from preset NAME: `` and the value's source section or its ASSUMPTION.
 """
 
 from __future__ import annotations
@@ -22,29 +24,32 @@ from typing import Any
 
 from adcs.core.loader import dotted_path, load_yaml  # the one dotted-path spelling (file:line: field:)
 from adcs.scenario.calibration_files import with_calibrations
+from adcs.scenario.catalogue import preset_value_notes
 
 MARKER = "ASSUMPTION"
 
 
 def effective_parameters(scenario_model, scenario_path: Path) -> list[dict]:
-    """[{"path", "value", "assumption", "comment", "line", "source"}] for every leaf, in schema order."""
+    """[{"path", "value", "assumption", "comment", "line", "source", "preset"}] for every leaf, in schema order."""
     data, marks = load_yaml(scenario_path)
     sources = with_calibrations(data, marks, scenario_path)[1]
     lines = Path(scenario_path).read_text(encoding="utf-8-sig").splitlines()
     uncalibrated = scenario_model.spacecraft.sensors.uncalibrated()
+    from_presets = preset_value_notes(scenario_model.spacecraft)
     rows = []
     for key, value in _leaves(scenario_model.model_dump(mode="json"), ()):
         pos = marks.keys.get(key)
         line = pos[0] if pos else None
         path = dotted_path(key) or ""
-        comment = _comment(lines, line) if line else ""
+        preset, note = from_presets[path] if path in from_presets and not line else (None, "")
+        comment = _comment(lines, line) if line else f"from preset {preset}: {note}" if preset else ""
         if path in uncalibrated:  # a true error the flight software is not told of
             comment = " ".join(filter(None, [f"{MARKER}: {uncalibrated[path]}.", comment]))
         source = _shown(sources[path], scenario_path) if path in sources else None
         if source:
             comment = " ".join(filter(None, [f"from calibration file {source}.", comment]))
         rows.append({"path": path, "value": value, "assumption": MARKER in comment, "comment": comment, "line": line,
-                     "source": source})
+                     "source": source, "preset": preset})
     return rows
 
 
