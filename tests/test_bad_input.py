@@ -97,7 +97,8 @@ CASES = {
         "elements: {epoch_utc: 2026-01-01, altitude_km: 150, eccentricity: 0.001, inclination_deg: 98, raan_deg: 0, arg_perigee_deg: 0, mean_anomaly_deg: 0, bstar: 0.01}",
         "environment.orbit.elements", "SGP4 error 6", None),
     "EKF without an attitude sensor": (
-        ORBIT, "    magnetometer: {believed_misalignment_deg: [0.5, -0.5, 0.5], believed_bias_ut: [1.0, -1.0, 0.5]}\n    sun_sensors: {}\n",
+        ORBIT, "    magnetometer: {preset: gnb_magnetometer, believed_misalignment_deg: [0.5, -0.5, 0.5], believed_bias_ut: [1.0, -1.0, 0.5]}\n"
+        "    sun_sensors: {preset: gnb_sun_sensors}\n",
         "", "flight_software.estimator", "needs an attitude sensor", "estimator:"),
     "cascade naming a sensor not fitted": (
         ORBIT, "    update: cascaded\n", "    update: cascaded\n    cascade_order: [gyro, star_tracker]\n",
@@ -109,16 +110,17 @@ CASES = {
         ORBIT, "believed_bias_ut: [1.0, -1.0, 0.5]", "believed_bias_ut: [1000.0, -1000.0, 500.0]",
         "spacecraft.sensors.magnetometer.believed_bias_ut", "+-100 uT", None),
     "sun-sensor gap belief in metres": (
-        ORBIT, "    sun_sensors: {}\n", "    sun_sensors: {fine: {believed_gap_mm: 0.001}}\n",
+        ORBIT, "    sun_sensors: {preset: gnb_sun_sensors}\n", "    sun_sensors: {preset: gnb_sun_sensors, fine: {believed_gap_mm: 0.001}}\n",
         "spacecraft.sensors.sun_sensors.fine.believed_gap_mm", "in metres", None),
     "belief for a magnetometer not fitted": (
-        ORBIT, "magnetometer: {believed_misalignment_deg", "magnetometer: {enabled: false, believed_misalignment_deg",
+        ORBIT, "magnetometer: {preset: gnb_magnetometer, believed_misalignment_deg",
+        "magnetometer: {enabled: false, preset: gnb_magnetometer, believed_misalignment_deg",
         "spacecraft.sensors.magnetometer.believed_misalignment_deg", "not fitted", None),
     "gyro belief for gyros not fitted": (
-        ORBIT, "    gyro: {}", "    gyro: {enabled: false, believed_scale_factor_error: [0.01, 0.01, 0.01]}",
+        ORBIT, "    gyro: {preset: adis16251}", "    gyro: {enabled: false, preset: adis16251, believed_scale_factor_error: [0.01, 0.01, 0.01]}",
         "spacecraft.sensors.gyro.believed_scale_factor_error", "not fitted", None),
     "gyro scale-factor belief in percent": (
-        ORBIT, "    gyro: {}", "    gyro: {believed_scale_factor_error: [1.0, 1.0, 1.0]}",
+        ORBIT, "    gyro: {preset: adis16251}", "    gyro: {preset: adis16251, believed_scale_factor_error: [1.0, 1.0, 1.0]}",
         "spacecraft.sensors.gyro.believed_scale_factor_error", "[-0.5, 0.5]", None),
     "a dispersed belief": (
         ORBIT, "\nrequirements:\n",

@@ -15,8 +15,8 @@ from typing import Annotated, Literal, Union
 import numpy as np
 from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 
-from adcs.core.attitude import quat_from_axis_angle
 from adcs.actuators.reaction_wheel import WHEEL_PRESETS
+from adcs.core.attitude import quat_from_axis_angle
 from adcs.core.loader import ConfigModel as Strict, FieldError
 from adcs.core.presets import merged
 from adcs.core.schedule import strictly_ascending
