@@ -23,7 +23,7 @@ from adcs.fly.simulation import fly
 
 ROOT = Path(__file__).resolve().parents[1]
 PATH = ROOT / "scenarios" / "canx45_disturbed_orbit.yaml"
-SENSORS = {"gyro": {}, "magnetometer": {}, "star_tracker": {}, "sun_sensors": {}}
+SENSORS = {"gyro": {"preset": "adis16251"}, "magnetometer": {"preset": "gnb_magnetometer"}, "star_tracker": {}, "sun_sensors": {"preset": "gnb_sun_sensors"}}
 GUIDANCE = {"type": "thrust_vector", "heuristic": "modified", "generator": {"phase": "pco"}}
 
 

@@ -22,7 +22,7 @@ from adcs.fly.simulation import fly
 
 ROOT = Path(__file__).resolve().parents[1]
 PATH = ROOT / "scenarios" / "canx45_disturbed_orbit.yaml"
-SENSORS = {"gyro": {}, "magnetometer": {}, "star_tracker": {}, "sun_sensors": {}}
+SENSORS = {"gyro": {"preset": "adis16251"}, "magnetometer": {"preset": "gnb_magnetometer"}, "star_tracker": {}, "sun_sensors": {"preset": "gnb_sun_sensors"}}
 
 
 def variant(scenario, sensors: dict, dumping: bool):
@@ -42,7 +42,7 @@ def main() -> None:
     duration = base.simulation.duration_s
     cases = {"no sensors": ({}, False)}
     cases |= {f"+ {name}": ({name: {}}, False) for name in SENSORS}
-    cases |= {"+ magnetorquers (dumping)": ({"magnetometer": {}}, True), "every stage": (SENSORS, True)}
+    cases |= {"+ magnetorquers (dumping)": ({"magnetometer": {"preset": "gnb_magnetometer"}}, True), "every stage": (SENSORS, True)}
     print(f"one orbit of {PATH.name} ({duration:g} s, full wheel model, four disturbance torques), single run:")
     walls = {}
     for label, (sensors, dumping) in cases.items():

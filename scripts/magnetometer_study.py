@@ -60,7 +60,7 @@ def trial(rng, level: float, seed: int, truth: MagnetometerConfig) -> tuple[floa
 
 
 def main() -> None:
-    truth = MagnetometerConfig()
+    truth = MagnetometerConfig(preset="gnb_magnetometer")
     rng = np.random.default_rng(1999)
     results = {level: np.array([trial(rng, level / 100.0, 1000 * int(level) + k, truth) for k in range(TRIALS)])
                for level in LEVELS_PCT}

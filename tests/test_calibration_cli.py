@@ -124,7 +124,7 @@ def test_a_scenario_takes_in_the_fragment_and_its_report_names_the_file(capsys, 
     fragment.parent.mkdir(parents=True)
     assert run(capsys, "magnetometer", EXAMPLES / "magnetometer_rig.csv", "--out", fragment)[0] == 0
     values = yaml.safe_load(fragment.read_text())["values"]
-    path = scenario_with(tmp_path, {"gyro": {}, "magnetometer": {"calibration_file": "cal/mag.yaml"}})
+    path = scenario_with(tmp_path, {"gyro": {"preset": "adis16251"}, "magnetometer": {"preset": "gnb_magnetometer", "calibration_file": "cal/mag.yaml"}})
     scenario = load_scenario(path)
     assert np.allclose(scenario.spacecraft.sensors.magnetometer.believed_gain_counts_per_ut, values["believed_gain_counts_per_ut"])
     rows = {r["path"]: r for r in effective_parameters(scenario, path)}
@@ -139,28 +139,28 @@ def test_fragment_conflicts_wrong_sections_and_refused_values_are_located(tmp_pa
     doc = {"kind": "magnetometer", "method": "vector", "data": "x.csv", "section": "spacecraft.sensors.magnetometer",
            "values": {"believed_bias_ut": [1.0, 2.0, 3.0]}}
     frag.write_text(yaml.safe_dump(doc, sort_keys=False))
-    path = scenario_with(tmp_path, {"magnetometer": {"calibration_file": "mag.yaml", "believed_bias_ut": [0, 0, 0]}})
+    path = scenario_with(tmp_path, {"magnetometer": {"preset": "gnb_magnetometer", "calibration_file": "mag.yaml", "believed_bias_ut": [0, 0, 0]}})
     with pytest.raises(ConfigError, match=r"calibrated\.yaml:\d+:\d+: spacecraft\.sensors\.magnetometer\.calibration_file: "
                                           r"believed_bias_ut is set both by mag\.yaml"):
         load_scenario(path)
-    path = scenario_with(tmp_path, {"gyro": {"calibration_file": "mag.yaml"}})
+    path = scenario_with(tmp_path, {"gyro": {"preset": "adis16251", "calibration_file": "mag.yaml"}})
     with pytest.raises(ConfigError, match="holds values of spacecraft.sensors.magnetometer, not of spacecraft.sensors.gyro"):
         load_scenario(path)
     doc["values"] = {"believed_gain_counts_per_ut": [20.0, -1.0, 10.0]}
     frag.write_text(yaml.safe_dump(doc, sort_keys=False))
-    path = scenario_with(tmp_path, {"magnetometer": {"calibration_file": "mag.yaml"}})
+    path = scenario_with(tmp_path, {"magnetometer": {"preset": "gnb_magnetometer", "calibration_file": "mag.yaml"}})
     with pytest.raises(ConfigError) as err:
         load_scenario(path)
     line = next(n for n, text in enumerate(frag.read_text().splitlines(), 1) if "believed_gain_counts_per_ut" in text)
     assert re.search(rf"mag\.yaml:{line}:\d+: values\.believed_gain_counts_per_ut: .*positive", str(err.value)), str(err.value)
-    path = scenario_with(tmp_path, {"magnetometer": {"calibration_file": "absent.yaml"}})
+    path = scenario_with(tmp_path, {"magnetometer": {"preset": "gnb_magnetometer", "calibration_file": "absent.yaml"}})
     with pytest.raises(ConfigError, match="calibration fragment 'absent.yaml' not found"):
         load_scenario(path)
 
 
 def test_the_cli_run_refuses_a_bad_fragment_with_exit_2(capsys, tmp_path):
     shutil.copytree(ROOT / "requirements", tmp_path / "requirements")
-    path = scenario_with(tmp_path, {"magnetometer": {"calibration_file": "absent.yaml"}})
+    path = scenario_with(tmp_path, {"magnetometer": {"preset": "gnb_magnetometer", "calibration_file": "absent.yaml"}})
     assert main([str(path)]) == 2
     assert "calibration fragment 'absent.yaml' not found" in capsys.readouterr().err
 
@@ -195,8 +195,8 @@ def test_a_counterexample_file_still_finds_the_fragments(tmp_path):
     from verify.counterexample import values_data
 
     (tmp_path / "scenarios" / "cal").mkdir(parents=True)
-    path = scenario_with(tmp_path, {"magnetometer": {"calibration_file": "cal/mag.yaml"},
-                                    "sun_sensors": {"fine": {"calibration_file": ["cal/a.yaml", "cal/b.yaml"]}}})
+    path = scenario_with(tmp_path, {"magnetometer": {"preset": "gnb_magnetometer", "calibration_file": "cal/mag.yaml"},
+                                    "sun_sensors": {"preset": "gnb_sun_sensors", "fine": {"calibration_file": ["cal/a.yaml", "cal/b.yaml"]}}})
     target = tmp_path / "elsewhere" / "counterexample.yaml"
     data = values_data(path, {}, target, seed=1)
     assert data["spacecraft"]["sensors"]["magnetometer"]["calibration_file"] == "../scenarios/cal/mag.yaml"

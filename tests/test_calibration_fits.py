@@ -28,7 +28,7 @@ def z_scores(fit, truth: dict, keys) -> np.ndarray:
 
 
 def random_truth(rng) -> MagnetometerConfig:
-    return MagnetometerConfig(gain_counts_per_ut=tuple(rng.uniform([18, 18, 9], [22, 22, 11])),
+    return MagnetometerConfig(preset="gnb_magnetometer", gain_counts_per_ut=tuple(rng.uniform([18, 18, 9], [22, 22, 11])),
                               misalignment_deg=tuple(rng.uniform(-1.0, 1.0, 3)), bias_ut=tuple(rng.uniform(-2.0, 2.0, 3)))
 
 
@@ -73,7 +73,7 @@ def test_three_point_recovers_the_truth_and_its_sigma_covers_it():
 
 def test_three_point_names_the_line_of_a_reading_off_the_axes():
     ref = np.vstack([np.eye(3), -np.eye(3), [[0.6, 0.8, 0.0]]]) * 40.0 * UT
-    counts = bench.magnetometer_counts(MagnetometerConfig(), ref, seed=0)
+    counts = bench.magnetometer_counts(MagnetometerConfig(preset="gnb_magnetometer"), ref, seed=0)
     with pytest.raises(ValueError, match="line 8"):
         mm.three_point(counts, ref, np.arange(len(ref)) + 2)
 
@@ -99,7 +99,7 @@ def test_many_point_cannot_see_a_rotation_negative_control():
     field = rng.uniform(20.0, 45.0, 400) * UT
     b_s = directions(400, rng) * field[:, None]
     seed = mm.MagnetometerEstimate(np.array([20.0, 20.0, 10.0]) / UT, np.zeros(3), np.zeros(3))
-    base = MagnetometerConfig(noise_std_counts=(0.0, 0.0, 0.0), bias_ut=(0.0, 0.0, 0.0))
+    base = MagnetometerConfig(preset="gnb_magnetometer", noise_std_counts=(0.0, 0.0, 0.0), bias_ut=(0.0, 0.0, 0.0))
     fits = [mm.many_point(bench.magnetometer_counts(base.model_copy(update={"misalignment_deg": r}), b_s, seed=0),
                           field, seed, seed_name="datasheet") for r in ((0.0, 0.0, 0.0), (3.0, -3.0, 3.0))]
     assert np.allclose(fits[0].values["believed_gain_counts_per_ut"], fits[1].values["believed_gain_counts_per_ut"], atol=0.02)
@@ -111,7 +111,7 @@ def test_many_point_cannot_see_a_rotation_negative_control():
 
 def test_many_point_keeps_the_seeds_rotation_and_its_sigma():
     rng = np.random.default_rng(5)
-    cfg = MagnetometerConfig()
+    cfg = MagnetometerConfig(preset="gnb_magnetometer")
     field = rng.uniform(20.0, 45.0, 200) * UT
     counts = bench.magnetometer_counts(cfg, directions(200, rng) * field[:, None], seed=1)
     seed = mm.MagnetometerEstimate(np.array([20.0, 20.0, 10.0]) / UT, np.array([0.3, -0.2, 0.1]) * DEG, np.zeros(3))
@@ -174,7 +174,7 @@ def test_gyro_static_statistics_recover_the_white_noise_and_the_angle_random_wal
     z = []
     for trial in range(6):
         noise = 0.004 + 0.001 * trial
-        cfg = GyroConfig(noise_std_deg_s=noise)
+        cfg = GyroConfig(preset="adis16251", noise_std_deg_s=noise)
         n = 6000
         fit = gyro.static_statistics(np.arange(n) * 1.0, bench.gyro_rates(cfg, np.zeros((n, 3)), seed=trial))
         z.append((fit.values["noise_std_deg_s"] - noise) / fit.sigma["noise_std_deg_s"])
@@ -194,7 +194,7 @@ def test_gyro_scale_factor_fit_recovers_the_truth_and_covers_it():
     for trial in range(30):
         k = rng.uniform(-0.02, 0.02, 3)
         fit = gyro.scale_factor_fit(omega[np.arange(len(axis)), axis], axis,
-                                    bench.gyro_rates(GyroConfig(scale_factor_error=tuple(k)), omega, seed=300 + trial))
+                                    bench.gyro_rates(GyroConfig(preset="adis16251", scale_factor_error=tuple(k)), omega, seed=300 + trial))
         z.append((np.array(fit.values["scale_factor_error"]) - k) / np.array(fit.sigma["scale_factor_error"]))
     assert_covers(np.concatenate(z))
 

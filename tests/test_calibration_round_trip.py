@@ -19,7 +19,7 @@ TRUTH = {"gain_counts_per_ut": [20.6, 19.3, 10.4], "misalignment_deg": [0.8, -0.
 
 def scenario(tmp_path, magnetometer: dict) -> Path:
     s = yaml.safe_load((ROOT / "scenarios" / "canx45_disturbed_orbit.yaml").read_text())
-    s["spacecraft"]["sensors"] = {"gyro": {}, "magnetometer": magnetometer}
+    s["spacecraft"]["sensors"] = {"gyro": {"preset": "adis16251"}, "magnetometer": {"preset": "gnb_magnetometer", **magnetometer}}
     s["flight_software"]["estimator"] = "truth"
     s["requirements"] = []
     path = tmp_path / "flight.yaml"

@@ -12,12 +12,12 @@ ORBIT = "canx45_disturbed_orbit.yaml"
 
 #: sensors reduced to their deterministic geometry (no noise, bias, scale or quantisation error)
 NOISE_FREE = {
-    "gyro": {"noise_std_deg_s": 0.0, "in_run_bias_std_deg_s": 0.0, "on_off_bias_std_deg_s": 0.0,
+    "gyro": {"preset": "adis16251", "noise_std_deg_s": 0.0, "in_run_bias_std_deg_s": 0.0, "on_off_bias_std_deg_s": 0.0,
              "scale_factor_error": [0.0, 0.0, 0.0], "lsb_deg_s": 1e-9},
-    "magnetometer": {"noise_std_counts": [0.0, 0.0, 0.0], "gain_counts_per_ut": [1e7, 1e7, 1e7],
+    "magnetometer": {"preset": "gnb_magnetometer", "noise_std_counts": [0.0, 0.0, 0.0], "gain_counts_per_ut": [1e7, 1e7, 1e7],
                      "believed_gain_counts_per_ut": [1e7, 1e7, 1e7],  # the flight software is told
                      "misalignment_deg": [0.0, 0.0, 0.0], "bias_ut": [0.0, 0.0, 0.0], "available_fraction": 1.0},
-    "sun_sensors": {"fine": {"pixels_per_axis": 1 << 24, "pixel_pitch_um": 6.5 / (1 << 16),
+    "sun_sensors": {"preset": "gnb_sun_sensors", "fine": {"pixels_per_axis": 1 << 24, "pixel_pitch_um": 6.5 / (1 << 16),
                              "believed_pixel_pitch_um": 6.5 / (1 << 16)}, "albedo": {"enabled": False}},
 }
 
@@ -67,7 +67,7 @@ def test_noisy_filter_is_consistent_with_its_covariance(scenario_variant):
     1e-7 mN m, 7.2 (conservative) with 1e-6 mN m. Before the filter modelled the loops' lag,
     1e-7 mN m gave 21 (overconfident in the direction the gyro pins, omega + beta)."""
     sensors = {
-        "gyro": {"noise_std_deg_s": 0.0064, "in_run_bias_std_deg_s": 0.07, "on_off_bias_std_deg_s": 0.0,
+        "gyro": {"preset": "adis16251", "noise_std_deg_s": 0.0064, "in_run_bias_std_deg_s": 0.07, "on_off_bias_std_deg_s": 0.0,
                  "scale_factor_error": [0.0, 0.0, 0.0], "lsb_deg_s": 1e-9},
         "star_tracker": {"noise_std_arcsec": [70.0, 70.0, 70.0]},
     }
@@ -94,7 +94,7 @@ def test_cascaded_equals_monolithic_for_one_sensor_and_is_close_for_several(scen
     for name in ("q_bi_est", "omega_b_est", "covariance_diag", "innovation", "q_bi"):
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)
 
-    several = {"gyro": {}, "magnetometer": {}, "sun_sensors": {}}
+    several = {"gyro": {"preset": "adis16251"}, "magnetometer": {"preset": "gnb_magnetometer"}, "sun_sensors": {"preset": "gnb_sun_sensors"}}
     c = flown(variant(scenario_variant, several, {"type": "ekf", "update": "cascaded"}, 1200))
     m = flown(variant(scenario_variant, several, {"type": "ekf", "update": "monolithic"}, 1200))
     ec, em = np.degrees(c["determination_error"][0, 300:]), np.degrees(m["determination_error"][0, 300:])
@@ -110,7 +110,7 @@ def test_cascaded_equals_monolithic_for_one_sensor_and_is_close_for_several(scen
 
 
 def test_member_k_of_an_ekf_batch_equals_its_single_run(scenario_variant):
-    path = variant(scenario_variant, {"gyro": {}, "magnetometer": {}, "sun_sensors": {}}, {"type": "ekf"}, 200,
+    path = variant(scenario_variant, {"gyro": {"preset": "adis16251"}, "magnetometer": {"preset": "gnb_magnetometer"}, "sun_sensors": {"preset": "gnb_sun_sensors"}}, {"type": "ekf"}, 200,
                    targets=[{"time_s": 20.0, "attitude": {"axis": [0, 0.6, 0.8], "angle_deg": 30}}])
     scenario = load_scenario(path)
     batch = build(scenario, path.parent, batch_size=3)

@@ -168,7 +168,7 @@ def dumping_flight(tmp_path_factory):
     """Magnetorquers dumping wheel momentum, every disturbance off; 1 s frames of one substep."""
     def edit(d):
         disturbance_edit("none")(d)
-        d["spacecraft"]["sensors"] = {"magnetometer": {}}
+        d["spacecraft"]["sensors"] = {"magnetometer": {"preset": "gnb_magnetometer"}}
         d["spacecraft"]["magnetorquers"] = {"max_dipole_a_m2": 0.2}
         d["flight_software"]["magnetorquer_law"] = {"type": "dumping", "gain_per_s": 0.002}
         d["initial"]["wheel_speed_rad_s"] = [60.0, -10.0, 40.0]  # far from the 25 rad/s bias

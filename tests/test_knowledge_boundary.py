@@ -142,7 +142,7 @@ def test_a_true_error_with_no_stated_belief_is_an_assumption_in_the_report(tmp_p
 
     file, raw, marks, _, _ = LOADED["canx45_ato.yaml"]
     data = with_values(raw, {})
-    data["spacecraft"]["sensors"]["magnetometer"] = {}
+    data["spacecraft"]["sensors"]["magnetometer"] = {"preset": "gnb_magnetometer"}
     path = tmp_path / "uncalibrated.yaml"
     import yaml
 

@@ -32,7 +32,7 @@ def _brite(duration_s: float, segment_s: float | None, **extra) -> Scenario:
     detumble-then-active mode schedule, the first slew early."""
     data = yaml.safe_load((ROOT / "scenarios" / "brite_observe.yaml").read_text())
     data["simulation"]["duration_s"] = duration_s
-    data["spacecraft"]["sensors"]["gyro"] = {}
+    data["spacecraft"]["sensors"]["gyro"] = {"preset": "adis16251"}
     data["flight_software"]["estimator"]["estimate_gyro_bias"] = True
     data["flight_software"]["detumble_gain_a_m2_s_per_t"] = 1.0e4
     data["flight_software"]["modes"] = [{"time_s": 0, "mode": "detumble"}, {"time_s": 100, "mode": "active"}]

@@ -57,7 +57,7 @@ def test_the_report_and_results_json_name_the_presets():
     stiction = rows["spacecraft.wheels[0].stiction_speed_rad_s"]
     assert (stiction["value"], stiction["line"], stiction["preset"]) == (10.0, None, "sinclair_rw")
     gyro = rows["spacecraft.sensors.gyro.noise_std_deg_s"]
-    assert gyro["preset"] == "adis16251" and gyro["comment"].startswith("from preset adis16251: White noise")
+    assert gyro["preset"] == "adis16251" and gyro["comment"].startswith("from preset adis16251: white noise")
     assert set(preset_value_notes(scenario.spacecraft)) >= {"spacecraft.sensors.sun_sensors.fine.gap_mm"}
     record = RunRecord(name="r", scenario=str(path), scenario_sha256="", seed=0, spacecraft="X", description="",
                        members=1, member=None, selected=[], controller_design=None, parameters=[], git=None,

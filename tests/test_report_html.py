@@ -157,16 +157,19 @@ def test_parameters_cover_every_leaf_once():
     paths = [p["path"] for p in rows]
     assert len(paths) == len(set(paths))
     rows = {p["path"]: p for p in rows}
-    assert rows["spacecraft.sensors.gyro.on_off_hold_s"]["line"] is None  # 'gyro: {}': every gyro figure a default
+    assert rows["spacecraft.sensors.gyro.on_off_hold_s"]["line"] is None  # 'gyro: {preset: adis16251}': every gyro figure the preset's
     assert rows["spacecraft.sensors.star_tracker"]["value"] is None and rows["flight_software.modes"]["value"] == []
     assert rows["spacecraft.magnetorquers.max_dipole_a_m2"]["assumption"]
     assert rows["flight_software.magnetorquer_law.gain_per_s"]["assumption"]
     tle_line = next(n for n, line in enumerate(ORBIT.read_text().splitlines(), 1) if line.strip().startswith("tle_name:"))
     assert rows["environment.orbit.tle_name"]["line"] == tle_line
-    # a default is an assumption only where the flight software flies a true error it is not told of
+    # a model default (neither written nor a preset's) is never an assumption; a value the file does not
+    # write is one where its preset says so, or where the flight software flies a true error it is not told of
     defaults = [p for p in rows.values() if p["line"] is None and p["assumption"]]
-    assert [p["path"] for p in defaults] == ["spacecraft.sensors.gyro.scale_factor_error"]
-    assert "flies uncalibrated" in defaults[0]["comment"]
+    assert defaults and all(p["preset"] for p in defaults)
+    told_nothing = [p for p in defaults if "flies uncalibrated" in p["comment"]]
+    assert [p["path"] for p in told_nothing] == ["spacecraft.sensors.gyro.scale_factor_error"]
+    assert "from preset adis16251: ASSUMPTION: 1 %" in told_nothing[0]["comment"]
 
 
 def test_a_hash_inside_quotes_is_not_a_comment(tmp_path):

@@ -10,8 +10,8 @@ from adcs.fly.simulation import fly
 
 ORBIT = "canx45_disturbed_orbit.yaml"
 #: every sensor at its defaults, the magnetometer calibrated (its default mounting errors stated as the belief)
-CALIBRATED_MAGNETOMETER = {"believed_misalignment_deg": [0.5, -0.5, 0.5], "believed_bias_ut": [1.0, -1.0, 0.5]}
-ALL_SENSORS = {"gyro": {}, "magnetometer": CALIBRATED_MAGNETOMETER, "star_tracker": {}, "sun_sensors": {}}
+CALIBRATED_MAGNETOMETER = {"preset": "gnb_magnetometer", "believed_misalignment_deg": [0.5, -0.5, 0.5], "believed_bias_ut": [1.0, -1.0, 0.5]}
+ALL_SENSORS = {"gyro": {"preset": "adis16251"}, "magnetometer": CALIBRATED_MAGNETOMETER, "star_tracker": {}, "sun_sensors": {"preset": "gnb_sun_sensors"}}
 
 
 def with_sensors(dumping_gain=None, bdot_gain=None, duration_s=None, targets=None, speeds=None):
@@ -121,7 +121,7 @@ def test_a_sensor_needs_an_orbit_and_a_law_needs_its_hardware(scenario_variant, 
     from verify.cli import main
 
     def gyro_only(s):
-        s["spacecraft"]["sensors"] = {"magnetometer": {}}
+        s["spacecraft"]["sensors"] = {"magnetometer": {"preset": "gnb_magnetometer"}}
 
     assert main([str(scenario_variant("canx45_slew90.yaml", edit_scenario=gyro_only))]) == 2
     assert "spacecraft.sensors.magnetometer: magnetometer reads the orbit" in capsys.readouterr().err

@@ -5,9 +5,9 @@
     spacecraft.sensors.magnetometer  adcs.sensors.magnetometer.PRESETS             gnb_magnetometer
     spacecraft.sensors.sun_sensors   adcs.sensors.sun_sensors.PRESETS              gnb_sun_sensors
 
-A part without a preset takes its model's defaults: the ideal wheel (no torque-loop lag, no
-low-speed drop-out); for the sensors the defaults are still the GNB parts' figures (docs/hardware.md
-lists which of them are quirks rather than ideals).
+A part without a preset takes its model's defaults: the ideal part wherever the model has an ideal
+(a wheel without torque-loop lag or low-speed drop-out; sensors without noise, bias, scale-factor
+or mounting errors, a magnetometer read every frame); docs/hardware.md lists every field.
 """
 
 from __future__ import annotations

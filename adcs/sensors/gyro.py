@@ -14,7 +14,8 @@ G_bel = 1 + believed_scale_factor_error (stated, else 0: no correction).
 
 G_s = 1 + scale_factor_error; w white, std 0.0064 deg/s (measured at the filtered output);
 b_inrun ~ N(0, 0.07 deg/s) constant over the run; b_onoff ~ N(0, 0.025 deg/s) held for
-on_off_hold_s. The sensor axes are the body axes (no mounting misalignment is modelled).
+on_off_hold_s: the ADIS16251's figures, ``preset: adis16251`` (:data:`PRESETS`); without it the
+errors are zero. The sensor axes are the body axes (no mounting misalignment is modelled).
 
 The Bartlett filter averages N samples twice (two cascaded N-point moving averages, 2N - 1
 triangular taps at ts), so |H(f)| = [sin(pi N f ts) / (N sin(pi f ts))]^2 (reference). Its taps
@@ -94,28 +95,29 @@ def bartlett_group_delay_s(n: int, ts_s: float) -> float:
 
 
 class GyroConfig(ConfigModel):
-    """The three ADIS16251 rate gyros (reference section 4); values as in the reference unless
-    marked ASSUMPTION."""
+    """Three rate gyros of the ADIS16251's design (reference section 4). Without a preset their
+    errors are the ideal's, none: ``preset: adis16251`` (:data:`PRESETS`) brings the part's
+    measured noise and biases and the assumed scale-factor error; the sensitivity, range and
+    filter default to the part's (the model has no ideal limit of them)."""
 
     preset: str | None = Field(default=None, description="A named part (:data:`PRESETS`): adis16251.")
     enabled: bool = Field(default=True, description="Gyros fitted and read (CanX-4&5; BRITE has none).")
     noise_std_deg_s: float = Field(
-        default=0.0064, ge=0.0, description="White noise std per axis at the filtered output (reference, measured).")
+        default=0.0, ge=0.0, description="White noise std per axis at the filtered output; 0 (ideal) unless "
+                                         "stated (adis16251: 0.0064).")
     in_run_bias_std_deg_s: float = Field(
-        default=0.07, ge=0.0,
-        description="Std of the in-run bias, one constant draw per member and axis (reference, measured; "
-                    "datasheet 0.016).")
+        default=0.0, ge=0.0,
+        description="Std of the in-run bias, one constant draw per member and axis; 0 (ideal) unless stated "
+                    "(adis16251: 0.07).")
     on_off_bias_std_deg_s: float = Field(
-        default=0.025, ge=0.0,
-        description="Std of the power-cycle (on-off) bias, redrawn every on_off_hold_s (reference, measured; "
-                    "datasheet 0.018).")
+        default=0.0, ge=0.0,
+        description="Std of the power-cycle (on-off) bias, redrawn every on_off_hold_s; 0 (ideal) unless stated "
+                    "(adis16251: 0.025).")
     on_off_hold_s: float = Field(
         default=3000.0, gt=0.0, description="Interval between on-off bias draws (reference: one change per orbit).")
     scale_factor_error: Vector3 = Field(
-        default=(0.01, 0.01, 0.01),
-        description="G_s - 1 per axis. ASSUMPTION: 1 %, a round figure for the gain error the reference says "
-                    "exists ('linear but not 1:1', to be calibrated before flight) without giving a value; "
-                    "0 models a perfect calibration.")
+        default=(0.0, 0.0, 0.0),
+        description="G_s - 1 per axis; 0 (ideal) unless stated (adis16251: 1 %, an ASSUMPTION).")
     believed_scale_factor_error: Vector3 | None = Field(
         default=None,
         description="G_s - 1 the flight software corrects for (a calibration's result); null: none (it assumes 0).")
@@ -176,10 +178,16 @@ class GyroConfig(ConfigModel):
 
 
 #: the named gyros (adcs.core.presets): the model's defaults are the ADIS16251's figures
+_ADIS16251_ERRORS = {
+    "noise_std_deg_s": (0.0064, "white noise std at the filtered output (reference section 4, measured)"),
+    "in_run_bias_std_deg_s": (0.07, "in-run bias std (reference section 4, measured; datasheet 0.016)"),
+    "on_off_bias_std_deg_s": (0.025, "power-cycle bias std (reference section 4, measured; datasheet 0.018)"),
+    "scale_factor_error": ((0.01, 0.01, 0.01), "ASSUMPTION: 1 %, a round figure for the gain error the reference "
+                           "says exists ('linear but not 1:1', to be calibrated before flight) without giving a value"),
+}
 PRESETS = catalogue_of(Preset("adis16251", "Analog Devices ADIS16251 rate gyros, N = 32 at 256 Hz (reference section 4)",
-                              from_defaults(GyroConfig, ("noise_std_deg_s", "in_run_bias_std_deg_s", "on_off_bias_std_deg_s",
-                                                         "on_off_hold_s", "scale_factor_error", "lsb_deg_s", "range_deg_s",
-                                                         "bartlett_n", "sample_time_ms"))))
+                              _ADIS16251_ERRORS | from_defaults(GyroConfig, ("on_off_hold_s", "lsb_deg_s", "range_deg_s",
+                                                                             "bartlett_n", "sample_time_ms"))))
 
 #: the flight software's scale-factor belief when the scenario states no calibration: no correction
 IDEAL = {"scale_factor_error": (0.0, 0.0, 0.0)}

@@ -78,7 +78,9 @@ def _small(v: Vector3 | None, name: str) -> Vector3 | None:
 
 class MagnetometerConfig(ConfigModel):
     """Magnetometer truth and the calibration the flight software believes (reference section 4).
-    The reference gives the model but no values: every figure here is an ASSUMPTION."""
+    The reference gives the model but no values: every figure here is an ASSUMPTION. Without a
+    preset the errors are zero and it is read every frame; ``preset: gnb_magnetometer``
+    (:data:`PRESETS`) brings the GNB figures."""
 
     preset: str | None = Field(default=None, description="A named part (:data:`PRESETS`): gnb_magnetometer.")
     enabled: bool = Field(default=True, description="Magnetometer fitted and read.")
@@ -92,17 +94,17 @@ class MagnetometerConfig(ConfigModel):
                     "reference says of two axes; the least sensitive axis still resolves 0.1 uT, a 0.3 deg "
                     "direction step in a 20 uT field, well inside the 1 deg determination requirement).")
     misalignment_deg: Vector3 = Field(
-        default=(0.5, -0.5, 0.5),
-        description="True misalignment A as a rotation vector (deg) about the nominal sensor axes. ASSUMPTION: "
-                    "0.5 deg per axis, mounting tolerance of the order the three-point calibration (+-1 deg) "
-                    "can resolve.")
+        default=(0.0, 0.0, 0.0),
+        description="True misalignment A as a rotation vector (deg) about the nominal sensor axes; 0 (ideal) "
+                    "unless stated (gnb_magnetometer: 0.5 deg per axis, an ASSUMPTION).")
     bias_ut: Vector3 = Field(
-        default=(1.0, -1.0, 0.5),
-        description="True bias D (uT, nominal sensor axes). ASSUMPTION: ~1 uT, the order of a small bus's "
-                    "residual (hard-iron) field at the sensor.")
+        default=(0.0, 0.0, 0.0),
+        description="True bias D (uT, nominal sensor axes); 0 (ideal) unless stated (gnb_magnetometer: ~1 uT, "
+                    "an ASSUMPTION).")
     noise_std_counts: Vector3 = Field(
-        default=(1.0, 1.0, 1.0),
-        description="White noise std per axis before rounding. ASSUMPTION: one count (0.05-0.1 uT).")
+        default=(0.0, 0.0, 0.0),
+        description="White noise std per axis before rounding; 0 (ideal) unless stated (gnb_magnetometer: one "
+                    "count, an ASSUMPTION).")
     believed_gain_counts_per_ut: Vector3 | None = Field(
         default=None, description="Gains the flight software uses (a calibration's result); null: the datasheet's, "
                                   "the default gain_counts_per_ut.")
@@ -115,9 +117,9 @@ class MagnetometerConfig(ConfigModel):
         description="Period of the radio-quiet read window. ASSUMPTION: 10 s (the reference says only that the "
                     "magnetometer is read while the radios are quiet).")
     available_fraction: float = Field(
-        default=0.8, gt=0.0, le=1.0,
-        description="Readable fraction at the start of each period. ASSUMPTION: 0.8 (read for the first 8 s of "
-                    "every 10 s); 1 reads every frame.")
+        default=1.0, gt=0.0, le=1.0,
+        description="Readable fraction at the start of each period; 1 (ideal: read every frame) unless stated "
+                    "(gnb_magnetometer: 0.8, the radio-quiet window, an ASSUMPTION).")
 
     _preset = model_validator(mode="before")(lambda data: merged(data, PRESETS, "magnetometer"))
 
@@ -159,11 +161,18 @@ class MagnetometerConfig(ConfigModel):
 
 
 #: the named magnetometers (adcs.core.presets): the model's defaults are the GNB magnetometer's assumed figures
+_GNB_ERRORS = {
+    "misalignment_deg": ((0.5, -0.5, 0.5), "ASSUMPTION: 0.5 deg per axis, mounting tolerance of the order the "
+                         "three-point calibration (+-1 deg, reference section 4) can resolve"),
+    "bias_ut": ((1.0, -1.0, 0.5), "ASSUMPTION: ~1 uT, the order of a small bus's residual (hard-iron) field at the sensor"),
+    "noise_std_counts": ((1.0, 1.0, 1.0), "ASSUMPTION: one count (0.05-0.1 uT) before rounding"),
+    "available_fraction": (0.8, "ASSUMPTION: read for the first 8 s of every 10 s (the reference says only that the "
+                           "magnetometer is read while the radios are quiet)"),
+}
 PRESETS = catalogue_of(Preset("gnb_magnetometer", "the GNB magneto-inductive magnetometer (reference section 4; the "
                               "reference gives the model, not the values: each an ASSUMPTION)",
-                              from_defaults(MagnetometerConfig, ("gain_counts_per_ut", "misalignment_deg", "bias_ut",
-                                                                 "noise_std_counts", "availability_period_s",
-                                                                 "available_fraction"))))
+                              from_defaults(MagnetometerConfig, ("gain_counts_per_ut",)) | _GNB_ERRORS
+                              | from_defaults(MagnetometerConfig, ("availability_period_s",))))
 
 #: what the flight software believes of each calibrated quantity when the scenario states nothing:
 #: the datasheet gains (the schema's default), no misalignment, no bias

@@ -146,8 +146,8 @@ class CoarseSunSensorConfig(ConfigModel):
         default=2.5, gt=0.0, description="Response C per W/m^2 at normal incidence. ASSUMPTION: 2.5 counts per "
         "W/m^2 (3400 counts in full sun, inside a 12-bit converter); the reference gives the law, not the value.")
     noise_counts: float = Field(
-        default=5.0, ge=0.0, description="Standard deviation of each reading, counts. ASSUMPTION: 5 counts "
-        "(0.15 % of full sun; the reference gives none).")
+        default=0.0, ge=0.0, description="Standard deviation of each reading, counts; 0 (ideal) unless stated "
+        "(gnb_sun_sensors: 5 counts, an ASSUMPTION).")
 
 
 class AlbedoConfig(ConfigModel):
@@ -190,7 +190,8 @@ PRESETS = catalogue_of(Preset(
     "gnb_sun_sensors", "the GNB pinhole fine sun sensor and photocell coarse sun sensor on each face (reference section 4)",
     from_defaults(FineSunSensorConfig, ("gap_mm", "pixel_pitch_um", "pixels_per_axis", "fov_half_angle_deg",
                                         "min_sunlit_fraction"), "fine.")
-    | from_defaults(CoarseSunSensorConfig, ("gain_counts_per_w_m2", "noise_counts"), "coarse.")))
+    | from_defaults(CoarseSunSensorConfig, ("gain_counts_per_w_m2",), "coarse.")
+    | {"coarse.noise_counts": (5.0, "ASSUMPTION: 5 counts (0.15 % of full sun; the reference gives none)")}))
 
 
 # ------------------------------------------------------------------------------- parameters

@@ -45,8 +45,11 @@ def _fly(cfg, keys, times_s, omega_b, omega_b_dot=None):
     return namedtuple("Read", record._fields + rate._fields)(*record, *rate)
 
 
-def test_defaults_are_the_reference_values():
-    cfg = GyroConfig()
+def test_the_adis16251_preset_has_the_reference_values_and_a_bare_gyro_has_no_error():
+    bare = GyroConfig()
+    assert (bare.noise_std_deg_s, bare.in_run_bias_std_deg_s, bare.on_off_bias_std_deg_s) == (0.0, 0.0, 0.0)
+    assert bare.scale_factor_error == (0.0, 0.0, 0.0) and bare.lsb_deg_s == 0.00458  # the part's converter stays
+    cfg = GyroConfig(preset="adis16251")
     assert (cfg.noise_std_deg_s, cfg.in_run_bias_std_deg_s, cfg.on_off_bias_std_deg_s) == (0.0064, 0.07, 0.025)
     assert (cfg.on_off_hold_s, cfg.lsb_deg_s, cfg.range_deg_s, cfg.bartlett_n) == (3000.0, 0.00458, 20.0, 32)
     p = gyro_from_config(cfg, 2)
@@ -67,7 +70,7 @@ def test_noise_off_returns_truth_delayed_up_to_half_an_lsb():
     rng = np.random.default_rng(1)
     omega = rng.uniform(-15, 15, (400, 3)) * DEG
     omega_dot = rng.uniform(-1, 1, (400, 3)) * DEG
-    rec = _fly(GyroConfig(**QUIET), member_keys(0, [0]), np.arange(400.0), omega, omega_dot)
+    rec = _fly(GyroConfig(preset="adis16251", **QUIET), member_keys(0, [0]), np.arange(400.0), omega, omega_dot)
     meas = rec.omega_b_meas[0]
     assert np.max(np.abs(meas - (omega - DELAY * omega_dot))) <= 0.5 * LSB * (1 + 1e-9)
     # negative control: the delay term D domega/dt (up to 0.12 deg/s) is really applied
@@ -79,7 +82,7 @@ def test_noise_off_returns_truth_delayed_up_to_half_an_lsb():
 
 def test_quantisation_step_is_0p00458_deg_s():
     omega = np.linspace(-0.1, 0.1, 4001)[:, None] * np.ones(3) * DEG
-    rec = _fly(GyroConfig(**QUIET), member_keys(0, [0]), np.zeros(len(omega)), omega)
+    rec = _fly(GyroConfig(preset="adis16251", **QUIET), member_keys(0, [0]), np.zeros(len(omega)), omega)
     meas = rec.omega_b_meas[0, :, 0]
     counts = meas / LSB
     np.testing.assert_allclose(counts, np.round(counts), atol=1e-9)
@@ -90,7 +93,7 @@ def test_quantisation_step_is_0p00458_deg_s():
 def test_saturation_at_20_deg_s():
     """The output code saturates at the largest code within the range, floor(20 / 0.00458) = 4366."""
     omega = np.array([[19.99, -19.99, 20.5], [-20.5, 50.0, -300.0]]) * DEG
-    rec = _fly(GyroConfig(**QUIET), member_keys(0, [0]), [0.0, 1.0], omega)
+    rec = _fly(GyroConfig(preset="adis16251", **QUIET), member_keys(0, [0]), [0.0, 1.0], omega)
     meas = rec.omega_b_meas[0] / DEG
     np.testing.assert_allclose(meas[0, :2], [19.99, -19.99], atol=0.5 * 0.00458)
     np.testing.assert_array_equal(rec.gyro_counts[0, 0, 2], 4366)
@@ -99,7 +102,7 @@ def test_saturation_at_20_deg_s():
 
 
 def test_scale_factor_error_scales_the_reading():
-    cfg = GyroConfig(**{**QUIET, "scale_factor_error": (0.01, -0.02, 0.0)})
+    cfg = GyroConfig(preset="adis16251", **{**QUIET, "scale_factor_error": (0.01, -0.02, 0.0)})
     rec = _fly(cfg, member_keys(0, [0]), [0.0], np.array([10.0, 10.0, -10.0]) * DEG)
     np.testing.assert_allclose(rec.omega_b_meas[0, 0] / DEG, [10.1, 9.8, -10.0], atol=0.5 * 0.00458)
 
@@ -110,7 +113,7 @@ def test_a_believed_scale_factor_equal_to_the_truth_inverts_it():
     the scale factor's; the report lists it only when unstated."""
     error = (0.01, -0.02, 0.03)
     omega = np.random.default_rng(3).uniform(-15.0, 15.0, (200, 3)) * DEG
-    stated = GyroConfig(**{**QUIET, "scale_factor_error": error, "believed_scale_factor_error": error})
+    stated = GyroConfig(preset="adis16251", **{**QUIET, "scale_factor_error": error, "believed_scale_factor_error": error})
     rec = _fly(stated, member_keys(0, [0]), np.arange(200.0), omega)
     assert np.all(np.abs(rec.omega_b_meas[0] - omega) <= 0.5 * LSB / (1.0 + np.array(error)) * (1 + 1e-9))
     unstated = _fly(stated.model_copy(update={"believed_scale_factor_error": None}), member_keys(0, [0]),
@@ -150,7 +153,7 @@ def test_first_order_delay_is_the_filter_on_slow_motion():
     a, c = np.array([3.0, -2.0, 0.5]) * DEG, np.array([0.4, -0.3, 1.0]) * DEG
     fir = np.sum(taps[:, None] * (a + c * (t - j[:, None] * TS)), axis=0)
     np.testing.assert_allclose(fir, a + c * t - DELAY * c, rtol=1e-13)
-    rec = _fly(GyroConfig(**QUIET), member_keys(0, [0]), [t], a + c * t, c)
+    rec = _fly(GyroConfig(preset="adis16251", **QUIET), member_keys(0, [0]), [t], a + c * t, c)
     assert np.max(np.abs(rec.omega_b_meas[0, 0] - fir)) <= 0.5 * LSB * (1 + 1e-9)
     # a 5 deg/s sinusoid at 0.1 Hz: off by the docstring's (D^2 + sigma^2)/2 |d2omega/dt2|, to 1 %
     amp, w = 5.0 * DEG, 2 * np.pi * 0.1
@@ -167,7 +170,7 @@ def test_white_noise_statistics():
     sigma = 0.0064 * DEG
     keys = member_keys(11, range(48))
     omega = np.array([0.3, -1.0, 2.0]) * DEG
-    fine = GyroConfig(**{**QUIET, "noise_std_deg_s": 0.0064, "lsb_deg_s": 1e-14})
+    fine = GyroConfig(preset="adis16251", **{**QUIET, "noise_std_deg_s": 0.0064, "lsb_deg_s": 1e-14})
     codes = _fly(fine, keys, np.arange(500.0), omega).gyro_counts  # read at the sensor's own (fine) LSB
     err = (codes * fine.lsb_deg_s * DEG - omega).reshape(-1, 3)
     n = err.shape[0]
@@ -175,7 +178,7 @@ def test_white_noise_statistics():
     np.testing.assert_allclose(err.std(axis=0), sigma, rtol=4 / np.sqrt(2 * n))
     assert np.unique(err).size == err.size  # every (member, frame, axis) uses a draw of its own
     # with the reference LSB the variance adds the quantisation's LSB^2 / 12 (Sheppard)
-    err = (_fly(GyroConfig(**{**QUIET, "noise_std_deg_s": 0.0064}), keys, np.arange(500.0), omega).omega_b_meas
+    err = (_fly(GyroConfig(preset="adis16251", **{**QUIET, "noise_std_deg_s": 0.0064}), keys, np.arange(500.0), omega).omega_b_meas
            - omega).reshape(-1, 3)
     expected = np.sqrt(sigma**2 + LSB**2 / 12)
     assert np.all(np.abs(err.mean(axis=0)) < 4 * expected / np.sqrt(n))
@@ -191,7 +194,7 @@ def test_white_noise_statistics():
 def test_in_run_bias_is_constant_per_member_with_the_reference_std():
     sigma = 0.07 * DEG
     keys = member_keys(3, range(3000))
-    cfg = GyroConfig(**{**QUIET, "in_run_bias_std_deg_s": 0.07})
+    cfg = GyroConfig(preset="adis16251", **{**QUIET, "in_run_bias_std_deg_s": 0.07})
     rec = _fly(cfg, keys, [0.0, 7000.0], np.zeros(3))
     bias = rec.gyro_bias_b
     np.testing.assert_array_equal(bias[:, 0], bias[:, 1])  # the same over the run, across hold intervals
@@ -203,7 +206,7 @@ def test_in_run_bias_is_constant_per_member_with_the_reference_std():
 
 def test_on_off_bias_is_held_for_3000_s_then_redrawn():
     sigma = 0.025 * DEG
-    cfg = GyroConfig(**{**QUIET, "on_off_bias_std_deg_s": 0.025})
+    cfg = GyroConfig(preset="adis16251", **{**QUIET, "on_off_bias_std_deg_s": 0.025})
     times = [0.0, 1.0, 1500.0, 2999.0, 3000.0, 3001.0, 5999.0, 6000.0]
     bias = _fly(cfg, member_keys(5, range(4)), times, np.zeros(3)).gyro_bias_b
     for seg in ([0, 1, 2, 3], [4, 5, 6]):
@@ -219,7 +222,7 @@ def test_on_off_bias_is_held_for_3000_s_then_redrawn():
 
 
 def test_reading_is_gain_times_rate_plus_bias():
-    cfg = GyroConfig(noise_std_deg_s=0.0, scale_factor_error=(0.01, 0.02, -0.03))
+    cfg = GyroConfig(preset="adis16251", noise_std_deg_s=0.0, scale_factor_error=(0.01, 0.02, -0.03))
     omega = np.array([1.0, -2.0, 3.0]) * DEG
     rec = _fly(cfg, member_keys(2, range(5)), [0.0, 4000.0], omega)
     g = np.array([1.01, 1.02, 0.97])
@@ -228,7 +231,7 @@ def test_reading_is_gain_times_rate_plus_bias():
 
 
 def test_draws_are_reproducible_per_member_and_differ_between_members():
-    cfg, times, omega = GyroConfig(), np.arange(50.0), np.array([0.1, 0.2, 0.3]) * DEG
+    cfg, times, omega = GyroConfig(preset="adis16251"), np.arange(50.0), np.array([0.1, 0.2, 0.3]) * DEG
     keys = member_keys(42, range(4))
     a = _fly(cfg, keys, times, omega)
     b = _fly(cfg, keys, times, omega)
@@ -244,7 +247,7 @@ def test_draws_are_reproducible_per_member_and_differ_between_members():
 
 
 def test_no_gyros_give_no_reading():
-    none, full = gyro_from_config(None, 3), gyro_from_config(GyroConfig(), 3)
+    none, full = gyro_from_config(None, 3), gyro_from_config(GyroConfig(preset="adis16251"), 3)
     assert [a.shape for a in none] == [a.shape for a in full]
     np.testing.assert_array_equal(none.enabled, 0.0)
     rec = _fly(None, member_keys(0, range(3)), [0.0, 1.0], np.array([0.1, 0.2, 0.3]))
@@ -260,10 +263,10 @@ def test_no_gyros_give_no_reading():
 ])
 def test_config_refuses_bad_values(bad):
     with pytest.raises(ValidationError):
-        GyroConfig(**bad)
+        GyroConfig(preset="adis16251", **bad)
 
 
 @pytest.mark.parametrize("ts_ms", [3.906, 3.90625, 5.859, 7.812, 9.765, 11.718, 11.71875])
 def test_config_accepts_the_adis16251_sample_times(ts_ms):
-    cfg = GyroConfig(sample_time_ms=ts_ms, bartlett_n=4)
+    cfg = GyroConfig(preset="adis16251", sample_time_ms=ts_ms, bartlett_n=4)
     np.testing.assert_allclose(gyro_from_config(cfg, 1).group_delay_s, 3 * ts_ms * 1e-3, rtol=1e-15)

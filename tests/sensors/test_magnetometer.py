@@ -78,7 +78,7 @@ def test_misalignment_matrix_is_the_small_rotation():
 
 def test_counts_follow_the_reading_model():
     """M = round(G A (C_sb C_bi b_i + D)), built here independently with scipy."""
-    cfg = MagnetometerConfig(**QUIET, mounting_q_sb=_mount_q())
+    cfg = MagnetometerConfig(preset="gnb_magnetometer", **QUIET, mounting_q_sb=_mount_q())
     rot, field = _orbit_like(300, 1)
     rec = _fly(cfg, member_keys(0, [0]), np.arange(300.0), rot.as_quat(), field)
     b_b = np.einsum("nij,nj->ni", _c(rot), field)
@@ -92,7 +92,7 @@ def test_counts_follow_the_reading_model():
 
 def test_noise_off_calibration_round_trips_within_half_a_count_per_gain():
     for misalignment in [(0.0, 0.0, 0.0), (0.5, -0.5, 0.5)]:
-        cfg = MagnetometerConfig(**QUIET, mounting_q_sb=_mount_q(), misalignment_deg=misalignment,
+        cfg = MagnetometerConfig(preset="gnb_magnetometer", **QUIET, mounting_q_sb=_mount_q(), misalignment_deg=misalignment,
                                  believed_misalignment_deg=misalignment, believed_bias_ut=(1.0, -1.0, 0.5))  # calibrated
         rot, field = _orbit_like(2000, 2)
         rec = _fly(cfg, member_keys(0, [0]), np.arange(2000.0), rot.as_quat(), field)
@@ -107,7 +107,7 @@ def test_noise_off_calibration_round_trips_within_half_a_count_per_gain():
 def test_believed_bias_offset_appears_in_the_field():
     """A believed bias 1 uT above the truth on sensor x reads 1 uT low along that axis."""
     true_bias = (1.0, -1.0, 0.5)
-    cfg = MagnetometerConfig(**QUIET, mounting_q_sb=_mount_q(), bias_ut=true_bias, believed_bias_ut=(2.0, -1.0, 0.5),
+    cfg = MagnetometerConfig(preset="gnb_magnetometer", **QUIET, mounting_q_sb=_mount_q(), bias_ut=true_bias, believed_bias_ut=(2.0, -1.0, 0.5),
                              believed_misalignment_deg=(0.5, -0.5, 0.5))  # the true (default) misalignment, calibrated
     rot, field = _orbit_like(500, 3)
     rec = _fly(cfg, member_keys(0, [0]), np.arange(500.0), rot.as_quat(), field)
@@ -119,7 +119,7 @@ def test_believed_bias_offset_appears_in_the_field():
 
 
 def test_believed_gain_error_scales_the_field():
-    cfg = MagnetometerConfig(**QUIET, misalignment_deg=(0, 0, 0), believed_gain_counts_per_ut=(20.4, 20.0, 10.0),
+    cfg = MagnetometerConfig(preset="gnb_magnetometer", **QUIET, misalignment_deg=(0, 0, 0), believed_gain_counts_per_ut=(20.4, 20.0, 10.0),
                              believed_bias_ut=(1.0, -1.0, 0.5))  # the true (default) bias, calibrated
     rot, field = _orbit_like(300, 4)
     rec = _fly(cfg, member_keys(0, [0]), np.arange(300.0), rot.as_quat(), field)
@@ -132,7 +132,7 @@ def test_believed_gain_error_scales_the_field():
 def test_uncalibrated_misalignment_rotates_the_field():
     """Believed A = 1 while the truth is rotated by theta: a field normal to theta turns by |theta|."""
     theta = np.array([0.5, -0.5, 0.5])
-    cfg = MagnetometerConfig(**QUIET, misalignment_deg=tuple(theta), believed_misalignment_deg=(0, 0, 0),
+    cfg = MagnetometerConfig(preset="gnb_magnetometer", **QUIET, misalignment_deg=tuple(theta), believed_misalignment_deg=(0, 0, 0),
                              bias_ut=(0, 0, 0), gain_counts_per_ut=(2000.0, 2000.0, 1000.0),
                              believed_gain_counts_per_ut=(2000.0, 2000.0, 1000.0))
     rng = np.random.default_rng(5)
@@ -149,7 +149,7 @@ def test_uncalibrated_misalignment_rotates_the_field():
 
 def test_noise_statistics_in_counts_and_tesla():
     sigma = np.array([1.0, 1.0, 3.0])
-    cfg = MagnetometerConfig(noise_std_counts=tuple(sigma), available_fraction=1.0, misalignment_deg=(0, 0, 0))
+    cfg = MagnetometerConfig(preset="gnb_magnetometer", noise_std_counts=tuple(sigma), available_fraction=1.0, misalignment_deg=(0, 0, 0))
     keys = member_keys(9, range(40))
     field = np.array([12.3, -25.1, 30.7]) * UT
     rec = _fly(cfg, keys, np.arange(500.0), [0, 0, 0, 1], field)
@@ -167,7 +167,7 @@ def test_noise_statistics_in_counts_and_tesla():
 
 
 def test_availability_schedule_blanks_the_right_frames():
-    cfg = MagnetometerConfig()  # read for the first 8 s of every 10 s
+    cfg = MagnetometerConfig(preset="gnb_magnetometer")  # read for the first 8 s of every 10 s
     times = np.arange(40.0)
     rec = _fly(cfg, member_keys(1, range(2)), times, [0, 0, 0, 1], np.array([20.0, 5.0, -30.0]) * UT)
     read = (times % 10) < 8
@@ -175,14 +175,14 @@ def test_availability_schedule_blanks_the_right_frames():
     assert np.all(rec.mag_counts[:, ~read] == 0) and np.all(rec.b_b_meas[:, ~read] == 0)
     assert np.all(np.abs(rec.b_b_meas[:, read]) > 1 * UT)
     assert np.all(rec.b_b_true[:, ~read, 0] == 20.0 * UT)  # truth recorded every frame
-    odd = MagnetometerConfig(availability_period_s=7.0, available_fraction=0.5)
+    odd = MagnetometerConfig(preset="gnb_magnetometer", availability_period_s=7.0, available_fraction=0.5)
     times = np.arange(0.0, 30.0, 0.5)
     rec = _fly(odd, member_keys(1, [0]), times, [0, 0, 0, 1], np.array([20.0, 5.0, -30.0]) * UT)
     np.testing.assert_array_equal(rec.mag_valid[0], ((times % 7.0) < 3.5).astype(float))
 
 
 def test_draws_are_reproducible_per_member_and_differ_between_members():
-    cfg = MagnetometerConfig(noise_std_counts=(2.0, 2.0, 2.0), available_fraction=1.0)
+    cfg = MagnetometerConfig(preset="gnb_magnetometer", noise_std_counts=(2.0, 2.0, 2.0), available_fraction=1.0)
     keys = member_keys(42, range(4))
     args = (np.arange(60.0), [0.1, 0.2, 0.3, 0.927362], np.array([20.0, 5.0, -30.0]) * UT)
     a, b = _fly(cfg, keys, *args), _fly(cfg, keys, *args)
@@ -196,7 +196,7 @@ def test_draws_are_reproducible_per_member_and_differ_between_members():
 def test_an_unstated_calibration_is_the_ideal_never_the_truth():
     """With no believed_* the flight software inverts the datasheet model (G_0, A = I, D = 0),
     whatever the truth: its tables do not move with the true errors, and the report lists them."""
-    true = MagnetometerConfig(misalignment_deg=(2.0, -1.0, 0.5), bias_ut=(3.0, 0.0, -1.0), gain_counts_per_ut=(21.0, 19.0, 10.5))
+    true = MagnetometerConfig(preset="gnb_magnetometer", misalignment_deg=(2.0, -1.0, 0.5), bias_ut=(3.0, 0.0, -1.0), gain_counts_per_ut=(21.0, 19.0, 10.5))
     p = magnetometer_calibration_from_config(true, 2)
     np.testing.assert_allclose(p.gain_counts_per_t, [[20e6, 20e6, 10e6]] * 2, rtol=1e-15)
     np.testing.assert_array_equal(p.bias_t, np.zeros((2, 3)))
@@ -209,7 +209,7 @@ def test_an_unstated_calibration_is_the_ideal_never_the_truth():
 def test_an_uncalibrated_bias_reads_as_that_bias():
     """Noise off, no misalignment, a true bias D and no stated belief: b_meas - b_true = D (to a count)."""
     bias = (3.0, -2.0, 1.0)
-    cfg = MagnetometerConfig(**QUIET, misalignment_deg=(0, 0, 0), bias_ut=bias)
+    cfg = MagnetometerConfig(preset="gnb_magnetometer", **QUIET, misalignment_deg=(0, 0, 0), bias_ut=bias)
     rot, field = _orbit_like(500, 3)
     rec = _fly(cfg, member_keys(0, [0]), np.arange(500.0), rot.as_quat(), field)
     err = rec.b_b_meas[0] - rec.b_b_true[0]
@@ -218,7 +218,7 @@ def test_an_uncalibrated_bias_reads_as_that_bias():
 
 
 def test_no_magnetometer_gives_no_reading():
-    none, full = magnetometer_from_config(None, 3), magnetometer_from_config(MagnetometerConfig(), 3)
+    none, full = magnetometer_from_config(None, 3), magnetometer_from_config(MagnetometerConfig(preset="gnb_magnetometer"), 3)
     assert [a.shape for a in none] == [a.shape for a in full]
     rec = _fly(None, member_keys(0, range(3)), [0.0, 1.0], [0, 0, 0, 1], np.array([20.0, 5.0, -30.0]) * UT)
     np.testing.assert_array_equal(rec.mag_valid, 0.0)
@@ -234,4 +234,4 @@ def test_no_magnetometer_gives_no_reading():
 ])
 def test_config_refuses_bad_values(bad):
     with pytest.raises(ValidationError):
-        MagnetometerConfig(**bad)
+        MagnetometerConfig(preset="gnb_magnetometer", **bad)

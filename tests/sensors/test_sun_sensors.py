@@ -23,7 +23,7 @@ PIXEL_RAD = np.arctan(6.5e-6 / 1.0e-3)
 
 def _params(n_members=1, **sections):
     """(sensor parameters, the flight software's calibration) of the section."""
-    cfg = ss.SunSensorsConfig(**{"coarse": {"noise_counts": 0.0}, **sections})
+    cfg = ss.SunSensorsConfig(preset="gnb_sun_sensors", **{"coarse": {"noise_counts": 0.0}, **sections})
     return ss.sun_sensors_from_config(cfg, n_members), sun_calibration_from_config(cfg, ss.FACE_SENSOR_AXES_B, n_members)
 
 
@@ -76,7 +76,7 @@ def _triad(a_i, b_i, a_b, b_b):
 
 
 def test_config_defaults_and_assumptions_are_stated():
-    cfg = ss.SunSensorsConfig()
+    cfg = ss.SunSensorsConfig(preset="gnb_sun_sensors")
     assert cfg.fine.pixels_per_axis == 256 and 0.9 <= cfg.fine.gap_mm <= 1.1  # reference values
     reference = {"pixels_per_axis", "enabled"}
     for model in (ss.FineSunSensorConfig, ss.CoarseSunSensorConfig, ss.AlbedoConfig):
@@ -84,13 +84,13 @@ def test_config_defaults_and_assumptions_are_stated():
             if name not in reference and not name.startswith("believed_"):  # a belief's default is the datasheet's value
                 assert "ASSUMPTION" in (info.description or ""), f"{model.__name__}.{name}"
     with pytest.raises(pydantic.ValidationError):
-        ss.SunSensorsConfig(fine={"gap_m": 1.0})  # unknown key
+        ss.SunSensorsConfig(preset="gnb_sun_sensors", fine={"gap_m": 1.0})  # unknown key
     with pytest.raises(pydantic.ValidationError, match="whole number"):
-        ss.SunSensorsConfig(albedo={"cell_deg": 7.0})
+        ss.SunSensorsConfig(preset="gnb_sun_sensors", albedo={"cell_deg": 7.0})
 
 
 def test_params_shapes_and_disabled():
-    p = ss.sun_sensors_from_config(ss.SunSensorsConfig(), 3)
+    p = ss.sun_sensors_from_config(ss.SunSensorsConfig(preset="gnb_sun_sensors"), 3)
     assert p.enabled and p.normals_b.shape == (3, 6, 3) and p.c_sb.shape == (3, 6, 3, 3)
     assert p.gap_m.shape == p.pixel_pitch_m.shape == p.css_gain.shape == (3, 6) and p.origin_m.shape == (3, 6, 2)
     np.testing.assert_allclose(p.c_sb[1] @ np.swapaxes(p.c_sb[1], -1, -2), np.broadcast_to(np.eye(3), (6, 3, 3)),
@@ -325,5 +325,5 @@ def test_the_flight_softwares_geometry_is_its_belief_not_the_truth():
         assert rec.sun_meas_valid[0, 0] == 1.0 and angle <= np.arctan(expected_px * p / h) * (1 + 1e-9) + 1e-12
         if params is off:
             assert angle > np.arctan(2.5 * p / h)
-    assert list(ss.uncalibrated(ss.SunSensorsConfig(fine=fine))) == ["fine.origin_offset_px"]
-    assert ss.uncalibrated(ss.SunSensorsConfig(fine=fine | {"believed_origin_offset_px": (3.0, 0.0)})) == {}
+    assert list(ss.uncalibrated(ss.SunSensorsConfig(preset="gnb_sun_sensors", fine=fine))) == ["fine.origin_offset_px"]
+    assert ss.uncalibrated(ss.SunSensorsConfig(preset="gnb_sun_sensors", fine=fine | {"believed_origin_offset_px": (3.0, 0.0)})) == {}
