@@ -318,6 +318,9 @@ def test_report_lists_assumptions_and_flags_them_among_all_parameters(report, do
     table = report[report.index("<h3>Effective parameters</h3>"):]
     assert table.count('<tr class="assumption">') >= len(assumptions)
     assert "<code>spacecraft.wheels[0].friction_compensation</code>" in table and ">default<" in table
+    # a value the Sinclair preset supplied names it in the line column, with its note
+    row = table[table.index("<code>spacecraft.wheels[0].stiction_speed_rad_s</code>"):].split("</tr>")[0]
+    assert "preset <code>sinclair_rw</code>" in row and "from preset sinclair_rw: below 10 rad/s" in row
 
 
 # --- in a browser ---------------------------------------------------------------------------------
