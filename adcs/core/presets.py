@@ -4,7 +4,8 @@ A configuration model that takes presets (a wheel, a gyro, a magnetometer, the s
 has a field ``preset`` and a before-validator calling :func:`merged`: the preset's values are
 laid under the mapping the scenario wrote, so every key the scenario states overrides the
 preset's value (a stated ``null`` included), and every key neither states keeps the model's
-own default, which is the ideal part's. The catalogue itself is data beside each model
+own default: the ideal part's where the model has an ideal (no lag, no noise, no bias), else the
+part's design value (a converter's LSB, a detector's geometry; docs/hardware.md lists each). The catalogue itself is data beside each model
 (adcs.actuators.reaction_wheel.WHEEL_PRESETS, adcs.sensors.*.PRESETS); adcs.scenario.catalogue
 gathers them for the docs and the report.
 
@@ -36,8 +37,8 @@ class Preset:
 
 
 def from_defaults(model_cls: Any, fields: tuple[str, ...], prefix: str = "") -> dict[str, tuple[Any, str]]:
-    """(default, description) of ``fields`` of ``model_cls``: a preset of a part whose model's defaults
-    are the part's documented figures (each description gives its source or its ASSUMPTION)."""
+    """(default, description) of ``fields`` of ``model_cls``, for a preset's fields whose model default
+    is the part's own design value (each description gives its source or its ASSUMPTION)."""
     return {prefix + name: (model_cls.model_fields[name].default, model_cls.model_fields[name].description)
             for name in fields}
 
