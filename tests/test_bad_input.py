@@ -56,7 +56,7 @@ def refused(capsys, args, out):
 # (file, old text, new text, field reported, words of the message, text on the line reported)
 CASES = {
     "inf inertia": (SLEW, "- [0.0470, 0.0012, -0.0008]", "- [.inf, 0.0012, -0.0008]", "spacecraft.inertia_kg_m2[0][0]", "finite", None),
-    "nan rotor inertia": (SLEW, "rotor_inertia_kg_m2: 5.16e-5", "rotor_inertia_kg_m2: .nan", "spacecraft.wheels[0].rotor_inertia_kg_m2", "finite", None),
+    "nan rotor inertia": (SLEW, "max_torque_mn_m: 2.0", "rotor_inertia_kg_m2: .nan\n      max_torque_mn_m: 2.0", "spacecraft.wheels[0].rotor_inertia_kg_m2", "finite", None),
     "inf bias speed": (SLEW, "bias_speed_rad_s: 25.0", "bias_speed_rad_s: .inf", "spacecraft.wheels[0].bias_speed_rad_s", "finite", None),
     "nan damping": (SLEW, "viscous_damping_n_m_s: 1.0e-7", "viscous_damping_n_m_s: .nan", "spacecraft.wheels[0].viscous_damping_n_m_s", "finite", None),
     "inf torque limit": (SLEW, "max_torque_mn_m: 2.0", "max_torque_mn_m: .inf", "spacecraft.wheels[0].max_torque_mn_m", "finite", None),
@@ -79,7 +79,9 @@ CASES = {
     "settling faster than deadbeat": (SLEW, "settling_time_s: 30.0", "settling_time_s: 1e-300", "flight_software.controller.settling_time_s", "two control periods", None),
     "one wheel": (SLEW, "    - {<<: *wheel, axis_b: [0, 1, 0]}\n    - {<<: *wheel, axis_b: [0, 0, 1]}\n", "", "spacecraft.wheels", "span only 1", "wheels:"),
     "parallel wheel axes": (SLEW, "axis_b: [0, 1, 0]}", "axis_b: [-1, 0, 0]}", "spacecraft.wheels", "span only 2", "wheels:"),
-    "rotors heavier than the body": (SLEW, "rotor_inertia_kg_m2: 5.16e-5", "rotor_inertia_kg_m2: 0.5", "spacecraft.wheels", "positive definite", "wheels:"),
+    "rotors heavier than the body": (SLEW, "max_torque_mn_m: 2.0", "rotor_inertia_kg_m2: 0.5\n      max_torque_mn_m: 2.0", "spacecraft.wheels", "positive definite", "wheels:"),
+    "unknown wheel preset": (SLEW, "preset: sinclair_rw ", "preset: sinclair_wr ", "spacecraft.wheels[0].preset", "did you mean 'sinclair_rw'?", None),
+    "unknown gyro preset": (ORBIT, "preset: adis16251", "preset: adis16521", "spacecraft.sensors.gyro.preset", "did you mean 'adis16251'?", None),
     "wheel speeds of the wrong length": (SLEW, "wheel_speed_rad_s: bias", "wheel_speed_rad_s: [1, 2]", "initial.wheel_speed_rad_s", "2 entries for 3 wheels", None),
     "repeated requirement id": (SLEW, "ids: [AC.16]", "ids: [AC.16, AC.16]", "requirements[0].ids[1]", "listed twice", None),
     "unknown TLE name": (ORBIT, "tle_name: CANX-2 (2024", "tle_name: CANX-9", "environment.orbit.tle_name", "matches none of", None),
@@ -95,7 +97,8 @@ CASES = {
         "elements: {epoch_utc: 2026-01-01, altitude_km: 150, eccentricity: 0.001, inclination_deg: 98, raan_deg: 0, arg_perigee_deg: 0, mean_anomaly_deg: 0, bstar: 0.01}",
         "environment.orbit.elements", "SGP4 error 6", None),
     "EKF without an attitude sensor": (
-        ORBIT, "    magnetometer: {believed_misalignment_deg: [0.5, -0.5, 0.5], believed_bias_ut: [1.0, -1.0, 0.5]}\n    sun_sensors: {}\n",
+        ORBIT, "    magnetometer: {preset: gnb_magnetometer, believed_misalignment_deg: [0.5, -0.5, 0.5], believed_bias_ut: [1.0, -1.0, 0.5]}\n"
+        "    sun_sensors: {preset: gnb_sun_sensors}\n",
         "", "flight_software.estimator", "needs an attitude sensor", "estimator:"),
     "cascade naming a sensor not fitted": (
         ORBIT, "    update: cascaded\n", "    update: cascaded\n    cascade_order: [gyro, star_tracker]\n",
@@ -107,16 +110,17 @@ CASES = {
         ORBIT, "believed_bias_ut: [1.0, -1.0, 0.5]", "believed_bias_ut: [1000.0, -1000.0, 500.0]",
         "spacecraft.sensors.magnetometer.believed_bias_ut", "+-100 uT", None),
     "sun-sensor gap belief in metres": (
-        ORBIT, "    sun_sensors: {}\n", "    sun_sensors: {fine: {believed_gap_mm: 0.001}}\n",
+        ORBIT, "    sun_sensors: {preset: gnb_sun_sensors}\n", "    sun_sensors: {preset: gnb_sun_sensors, fine: {believed_gap_mm: 0.001}}\n",
         "spacecraft.sensors.sun_sensors.fine.believed_gap_mm", "in metres", None),
     "belief for a magnetometer not fitted": (
-        ORBIT, "magnetometer: {believed_misalignment_deg", "magnetometer: {enabled: false, believed_misalignment_deg",
+        ORBIT, "magnetometer: {preset: gnb_magnetometer, believed_misalignment_deg",
+        "magnetometer: {enabled: false, preset: gnb_magnetometer, believed_misalignment_deg",
         "spacecraft.sensors.magnetometer.believed_misalignment_deg", "not fitted", None),
     "gyro belief for gyros not fitted": (
-        ORBIT, "    gyro: {}", "    gyro: {enabled: false, believed_scale_factor_error: [0.01, 0.01, 0.01]}",
+        ORBIT, "    gyro: {preset: adis16251}", "    gyro: {enabled: false, preset: adis16251, believed_scale_factor_error: [0.01, 0.01, 0.01]}",
         "spacecraft.sensors.gyro.believed_scale_factor_error", "not fitted", None),
     "gyro scale-factor belief in percent": (
-        ORBIT, "    gyro: {}", "    gyro: {believed_scale_factor_error: [1.0, 1.0, 1.0]}",
+        ORBIT, "    gyro: {preset: adis16251}", "    gyro: {preset: adis16251, believed_scale_factor_error: [1.0, 1.0, 1.0]}",
         "spacecraft.sensors.gyro.believed_scale_factor_error", "[-0.5, 0.5]", None),
     "a dispersed belief": (
         ORBIT, "\nrequirements:\n",

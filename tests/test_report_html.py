@@ -131,8 +131,15 @@ def test_parameters_of_the_slew_give_line_comment_and_assumption():
     inertia = rows["spacecraft.inertia_kg_m2"]  # a matrix is one leaf; its comment is the block above
     assert inertia["line"] == 16 and inertia["assumption"] and len(inertia["value"]) == 3
     assert rows["spacecraft.wheels[0].axis_b"] == {"path": "spacecraft.wheels[0].axis_b", "value": [1.0, 0.0, 0.0],
-                                                   "assumption": False, "comment": "", "line": 22, "source": None}
-    assert rows["spacecraft.wheels[0].rotor_inertia_kg_m2"]["comment"] == "reference section 5"
+                                                   "assumption": False, "comment": "", "line": 22, "source": None,
+                                                   "preset": None}
+    inertia = rows["spacecraft.wheels[0].rotor_inertia_kg_m2"]  # the Sinclair preset's value, not written in the file
+    assert (inertia["value"], inertia["line"]) == (5.16e-5, None)
+    assert inertia["comment"] == "from preset sinclair_rw: rotor inertia Is (reference section 5)"
+    stiction = rows["spacecraft.wheels[2].stiction_speed_rad_s"]
+    assert stiction["value"] == 10.0 and stiction["comment"].startswith("from preset sinclair_rw: below 10 rad/s")
+    assert rows["spacecraft.wheels[1].stiction_period_s"]["assumption"]  # the preset's ASSUMPTION is reported as one
+    assert rows["spacecraft.wheels[0].preset"]["value"] == "sinclair_rw" and rows["spacecraft.wheels[0].preset"]["line"] == 23
     default = rows["spacecraft.wheels[0].friction_compensation"]  # not written in the file
     assert default["line"] is None and not default["assumption"] and default["comment"] == ""
     merged = rows["spacecraft.wheels[2].max_torque_mn_m"]  # '<<: *wheel' inherits the anchor's line and comment
@@ -150,16 +157,19 @@ def test_parameters_cover_every_leaf_once():
     paths = [p["path"] for p in rows]
     assert len(paths) == len(set(paths))
     rows = {p["path"]: p for p in rows}
-    assert rows["spacecraft.sensors.gyro.on_off_hold_s"]["line"] is None  # 'gyro: {}': every gyro figure a default
+    assert rows["spacecraft.sensors.gyro.on_off_hold_s"]["line"] is None  # 'gyro: {preset: adis16251}': every gyro figure the preset's
     assert rows["spacecraft.sensors.star_tracker"]["value"] is None and rows["flight_software.modes"]["value"] == []
     assert rows["spacecraft.magnetorquers.max_dipole_a_m2"]["assumption"]
     assert rows["flight_software.magnetorquer_law.gain_per_s"]["assumption"]
     tle_line = next(n for n, line in enumerate(ORBIT.read_text().splitlines(), 1) if line.strip().startswith("tle_name:"))
     assert rows["environment.orbit.tle_name"]["line"] == tle_line
-    # a default is an assumption only where the flight software flies a true error it is not told of
+    # a model default (neither written nor a preset's) is never an assumption; a value the file does not
+    # write is one where its preset says so, or where the flight software flies a true error it is not told of
     defaults = [p for p in rows.values() if p["line"] is None and p["assumption"]]
-    assert [p["path"] for p in defaults] == ["spacecraft.sensors.gyro.scale_factor_error"]
-    assert "flies uncalibrated" in defaults[0]["comment"]
+    assert defaults and all(p["preset"] for p in defaults)
+    told_nothing = [p for p in defaults if "flies uncalibrated" in p["comment"]]
+    assert [p["path"] for p in told_nothing] == ["spacecraft.sensors.gyro.scale_factor_error"]
+    assert "from preset adis16251: ASSUMPTION: 1 %" in told_nothing[0]["comment"]
 
 
 def test_a_hash_inside_quotes_is_not_a_comment(tmp_path):
@@ -308,6 +318,9 @@ def test_report_lists_assumptions_and_flags_them_among_all_parameters(report, do
     table = report[report.index("<h3>Effective parameters</h3>"):]
     assert table.count('<tr class="assumption">') >= len(assumptions)
     assert "<code>spacecraft.wheels[0].friction_compensation</code>" in table and ">default<" in table
+    # a value the Sinclair preset supplied names it in the line column, with its note
+    row = table[table.index("<code>spacecraft.wheels[0].stiction_speed_rad_s</code>"):].split("</tr>")[0]
+    assert "preset <code>sinclair_rw</code>" in row and "from preset sinclair_rw: below 10 rad/s" in row
 
 
 # --- in a browser ---------------------------------------------------------------------------------
