@@ -25,7 +25,7 @@ spacecraft:
   wheels:               # three orthogonal wheels (reference section 5)
     - &wheel
       axis_b: [1, 0, 0]
-      rotor_inertia_kg_m2: 5.16e-5      # reference section 5
+      preset: sinclair_rw               # rotor 5.16e-5 kg m^2, 7 s torque loop, drop-out below 10 rad/s (reference section 5)
       # ASSUMPTION: the source gives no maximum torque or speed. 2 mN m and 6000 rpm
       # (5.16e-5 kg m^2 x 628 rad/s = 32 mN m s) are typical of a 30 mN m s nanosatellite wheel.
       max_torque_mn_m: 2.0
@@ -45,12 +45,12 @@ spacecraft:
   # gyros, no star tracker. The EKF below reads them; the dumping law reads the magnetometer
   # and the wheel tachometers.
   sensors:
-    gyro: {}
+    gyro: {preset: adis16251}
     # The magnetometer calibration the flight software uses (believed_*; adcs/sensors/magnetometer.py).
     # ASSUMPTION: the calibration recovered the default mounting errors (0.5 deg per axis, ~1 uT bias)
     # exactly; the source's three-point method is good to about +-1 deg (reference section 4).
-    magnetometer: {believed_misalignment_deg: [0.5, -0.5, 0.5], believed_bias_ut: [1.0, -1.0, 0.5]}
-    sun_sensors: {}
+    magnetometer: {preset: gnb_magnetometer, believed_misalignment_deg: [0.5, -0.5, 0.5], believed_bias_ut: [1.0, -1.0, 0.5]}
+    sun_sensors: {preset: gnb_sun_sensors}
   # ASSUMPTION: 0.2 A m^2 per axis, typical of nanosatellite torque rods and coils; the
   # reference says only that three orthogonal magnetorquers dump momentum.
   magnetorquers: {max_dipole_a_m2: 0.2}
@@ -108,7 +108,7 @@ flight_software:
     # DESIGN CHOICE: the specification is 2 % settling <= 50 s with 5 % overshoot. With ideal
     # wheels a 40 s design settled the 90 deg slew in 42 s (the rule Ts = 4/(zeta wn) is 3.4 %
     # optimistic at zeta = 0.69 and the 25 rad/s bias slows the slowest closed-loop mode).
-    # With the Sinclair wheel preset (sinclair_rw) (7 s torque loop, drop-outs below
+    # With the Sinclair wheel preset, sinclair_rw (7 s torque loop, drop-outs below
     # 10 rad/s: after this slew the x wheel holds the bias momentum near 0 rad/s) the 40 s
     # design settles in 56 s and fails; a 30 s design settles in 31 s. The design spec
     # therefore carries margin against the requirement.

@@ -95,7 +95,7 @@ flight_software:
     # DESIGN CHOICE: the specification is 2 % settling <= 50 s with 5 % overshoot. With ideal
     # wheels a 40 s design settled the 90 deg slew in 42 s (the rule Ts = 4/(zeta wn) is 3.4 %
     # optimistic at zeta = 0.69 and the 25 rad/s bias slows the slowest closed-loop mode).
-    # With the Sinclair wheel preset (sinclair_rw) (7 s torque loop, drop-outs below
+    # With the Sinclair wheel preset, sinclair_rw (7 s torque loop, drop-outs below
     # 10 rad/s: after this slew the x wheel holds the bias momentum near 0 rad/s) the 40 s
     # design settles in 56 s and fails; a 30 s design settles in 31 s. The design spec
     # therefore carries margin against the requirement.
