@@ -140,6 +140,13 @@ CASES = {
     "nan requirement limit": (REQS, "limit: {value: 50, unit: s}", "limit: {value: .nan, unit: s}", "requirements[1].limit.value", "finite", None),
     "-inf requirement limit": (REQS, "limit: {value: 50, unit: s}", "limit: {value: -.inf, unit: s}", "requirements[1].limit.value", "finite", None),
     "negative settling limit": (REQS, "limit: {value: 50, unit: s}", "limit: {value: -5, unit: s}", "requirements[1].limit.value", "must be positive", None),
+    "a response window with both for and until": (
+        REQS, "    trigger: {upon: target_change}\n    metric: {type: settling_time, band_fraction: 0.02, window: {value: 150, unit: s}}",
+        "    trigger: {upon: target_change, for: {value: 5, unit: s}, until: thruster_firing}\n    metric: max",
+        "requirements[1].trigger.until", "give one, not both", "trigger"),
+    "an any_of of one condition": (
+        REQS, "    trigger: {upon: target_change}\n    metric: {type: settling_time, band_fraction: 0.02, window: {value: 150, unit: s}}",
+        "    scope: {while: [{any_of: [sunlit]}]}\n    metric: max", "requirements[1].scope.while[0].any_of", "at least 2", "scope"),
     "window ending before it starts": (
         REQS, "    trigger: {upon: target_change}\n    metric: {type: settling_time, band_fraction: 0.02, window: {value: 150, unit: s}}",
         "    scope: {from_s: 100, to_s: 50}\n    metric: max", "requirements[1].scope.to_s", "must not be before from_s", "scope"),

@@ -297,3 +297,67 @@ def test_a_settling_window_bounds_how_long_the_band_must_hold():
                        signals(x, events))
     assert unbounded.value == 151.0 and unbounded.verdict == "fail"
     assert bounded.value == 20.0 and bounded.verdict == "pass"
+
+
+# --- an OR of conditions and windows that end at an event ----------------------------------------
+def test_any_of_holds_where_either_condition_holds_and_and_still_narrows():
+    """while [(observing or eclipse)]: the union of the two windows; with a plain condition beside
+    it, both entries must hold (the entries are and-ed, the any_of's conditions or-ed)."""
+    x = np.arange(20.0)
+    sun = np.ones(20)
+    sun[14:17] = 0.0  # eclipse at 14..16
+    events = [Event("observation_start", 5.0), Event("observation_end", 9.0)]  # observing at 5..8
+    s = signals(x, events, sunlit_fraction=(sun, "1"))
+    either = req("max", (100, "rad"), scope={"while": [{"any_of": ["observing", "eclipse"]}]})
+    v = evaluate(either, s)
+    assert v.value == 16.0 and v.evidence["scope"] == [(5.0, 8.0), (14.0, 16.0)]
+    both = req("max", (100, "rad"), scope={"while": [{"any_of": ["observing", "eclipse"]}, "sunlit"]})
+    assert evaluate(both, s).evidence["scope"] == [(5.0, 8.0)]
+    assert statement(either) == "while (observing or eclipse), the maximum of |x| <= 100 rad"
+
+
+def test_a_window_until_an_event_ends_just_before_it_and_runs_to_the_end_without_one():
+    """upon observation_start until observation_end: one window per observation, [start, end);
+    an observation the run ends in runs to the run's end, with a note (not left out: its samples
+    are the observation's)."""
+    x = np.zeros(40)
+    x[8] = 3.0   # inside the first observation [5, 9)
+    x[9] = 50.0  # the end's own sample: not in the window
+    x[35] = 7.0  # inside the last observation, which never ends
+    events = [Event("observation_start", 5.0), Event("observation_end", 9.0), Event("observation_start", 30.0)]
+    spec = req("max", (5, "rad"), trigger={"upon": "observation_start", "until": "observation_end"})
+    v = evaluate(spec, signals(x, events))
+    assert v.value == 7.0 and v.evidence["segments"] == [[(5.0, 8.0)], [(30.0, 39.0)]]
+    assert "met no later observation_end and ran to the run's end (at 30 s)" in v.note
+    assert statement(spec) == "upon each observation_start, until the next observation_end, the maximum of |x| <= 5 rad"
+
+
+def test_a_settling_window_until_an_event_stops_judging_at_that_event():
+    """AC.13's form: settled at 20 s; an excursion at 150 s after the observation ended at 100 s is
+    outside the judged span (without 'until' it is the settling time)."""
+    t = np.arange(300.0)
+    x = np.exp(-t / 5.0)
+    x[150] = 0.5
+    events = [Event("target_change", 0.0, {"x": 1.0}), Event("observation_end", 100.0)]
+    settle = {"type": "settling_time", "band": {"value": 0.02, "unit": "rad"}}
+    plain = evaluate(req(settle, (50, "s"), trigger={"upon": "target_change"}), signals(x, events))
+    until = evaluate(req(settle, (50, "s"), trigger={"upon": "target_change", "until": "observation_end"}), signals(x, events))
+    assert plain.value == 151.0 and plain.verdict == "fail"
+    assert until.value == 20.0 and until.verdict == "pass"
+    assert until.evidence["overlays"]["windows"] == [(0.0, pytest.approx(100.0 - 1e-6))]
+
+
+@pytest.mark.parametrize("extra, field, words", [
+    ({"metric": "max", "trigger": {"upon": "go", "for": {"value": 5, "unit": "s"}, "until": "stop"}}, "until", "give one, not both"),
+    ({"metric": "at_events", "trigger": {"upon": "go", "until": "stop"}}, "until", "applies to settling_time"),
+    ({"metric": "max", "scope": {"while": [{"any_of": ["observing", "daylight"]}]}}, "any_of", "unknown condition 'daylight'"),
+    ({"metric": "max", "scope": {"while": [{"any_of": ["observing"]}]}}, "any_of", "at least 2"),
+])
+def test_bad_any_of_and_until_are_refused_at_their_field(extra, field, words):
+    from pydantic import ValidationError
+
+    metric = extra.pop("metric")
+    with pytest.raises(ValidationError) as err:
+        req(metric, (5, "rad"), **extra)
+    text = str(err.value)
+    assert field in text and words in text, text

@@ -50,6 +50,14 @@ CASES = {
     "unknown condition": (
         "    signal: attitude_error\n    scope: {while: [daylight]}\n    metric: max\n    limit: {value: 5, unit: deg}\n",
         "scope: {while: [daylight]}", "requirements[0].scope.while", "unknown condition 'daylight'"),
+    "a window until an event the scenario never produces": (
+        "    signal: attitude_error\n    trigger: {upon: target_change, until: observation_end}\n    metric: max\n"
+        "    limit: {value: 5, unit: deg}\n",
+        "trigger: {upon: target_change, until", "requirements[0].trigger.until", "produces no 'observation_end' event"),
+    "an any_of none of whose conditions can hold": (
+        "    signal: attitude_error\n    scope: {while: [{any_of: [observing, sunlit]}]}\n    metric: max\n"
+        "    limit: {value: 5, unit: deg}\n",
+        "scope: {while: [{any_of", "requirements[0].scope.while[0].any_of", "no condition of the any_of can hold"),
     "event metric without a trigger": (
         "    signal: attitude_error\n    metric: at_events\n    limit: {value: 5, unit: deg}\n",
         "metric: at_events", "requirements[0].metric.type", "needs a trigger"),

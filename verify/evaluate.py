@@ -14,17 +14,19 @@ import numpy as np
 from adcs.core.signals import Signals
 from adcs.core.units import from_si, si_unit
 from verify.metrics import METRICS, Measure, Segment
-from verify.requirements import Budget, Requirement, statement
+from verify.requirements import EVENT_METRICS, Budget, Requirement, statement
 from verify.verdicts import ERROR, FAIL, UNTESTED, BatchVerdict, Verdict, compare
 from verify.windows import (
     WindowError,
     intervals,
     longest_eclipse_s,
+    next_event_time,
     observation_duration_s,
     orbit_masks,
     orbit_period_s,
     sample_at,
     scope_mask,
+    span_mask,
 )
 
 
@@ -191,28 +193,48 @@ def _segments(req: Requirement, signals: Signals, member: int, x, mask, limit_si
     changes = sorted(e.time_s for e in events if req.signal in e.steps)
     trigger = req.trigger
     triggers = [] if trigger is None else [e for e in events if e.kind == trigger.upon]
-    in_mask = lambda e, m: bool(m[min(sample_at(t, e.time_s), t.size - 1)]) and e.time_s <= t[-1] + 1e-9  # noqa: E731
+    ends = () if trigger is None or trigger.until is None else tuple(sorted(e.time_s for e in events if e.kind == trigger.until))
 
     def segment(m, evs):
-        return Segment(t, x, m, evs, changes, req.signal, limit_si, "" if trigger is None else trigger.upon)
+        return Segment(t, x, m, evs, changes, req.signal, limit_si, "" if trigger is None else trigger.upon, ends)
 
-    if trigger is not None and trigger.for_ is not None:
-        # each trigger's response window [t + after, t + after + for], inside the scope
-        delay = 0.0 if trigger.after is None else trigger.after.si
-        length = trigger.for_.si
-        segments, cut = [], []
-        for e in triggers:
-            if not in_mask(e, mask):
-                continue
-            start, end = e.time_s + delay, e.time_s + delay + length
+    if trigger is not None and trigger.windowed and req.metric.type not in EVENT_METRICS:
+        return _response_windows(req, t, events, [e for e in triggers if _in_mask(t, e, mask)], mask, segment)
+    parts = [mask & orbit for orbit in orbit_masks(signals)] if req.scope.per_orbit else [mask]
+    return [segment(m, [e for e in triggers if _in_mask(t, e, m)]) for m in parts], ""
+
+
+def _in_mask(t, event, mask) -> bool:
+    """The event falls on a sample of ``mask`` (the first at or after it) inside the run."""
+    return bool(mask[min(sample_at(t, event.time_s), t.size - 1)]) and event.time_s <= t[-1] + 1e-9
+
+
+def _response_windows(req: Requirement, t, events, triggers, mask, segment) -> tuple[list[Segment], str]:
+    """Each trigger's response window inside the scope: [t + after, t + after + for] (a window past
+    the run's end is left out, with a note), or [t + after, the next ``until`` event) (to the run's
+    end when none follows, with a note)."""
+    trigger = req.trigger
+    delay = 0.0 if trigger.after is None else trigger.after.si
+    segments, cut = [], []
+    for e in triggers:
+        start = e.time_s + delay
+        if trigger.until is not None:
+            end = next_event_time(events, trigger.until, e.time_s)
+            cut += [e.time_s] if end is None else []
+            window = t >= start - 1e-9 if end is None else span_mask(t, start, end)
+        else:
+            end = start + trigger.for_.si
             if end > t[-1] + 1e-9:
                 cut.append(e.time_s)
                 continue
-            segments.append(segment(mask & (t >= start - 1e-9) & (t <= end + 1e-9), []))
-        note = f"{len(cut)} {trigger.upon} response window(s) ran past the run's end and were left out (at {', '.join(f'{c:g}' for c in cut[:5])} s)" if cut else ""
-        return segments, note
-    parts = [mask & orbit for orbit in orbit_masks(signals)] if req.scope.per_orbit else [mask]
-    return [segment(m, [e for e in triggers if in_mask(e, m)]) for m in parts], ""
+            window = (t >= start - 1e-9) & (t <= end + 1e-9)
+        segments.append(segment(mask & window, []))
+    if not cut:
+        return segments, ""
+    times = ", ".join(f"{c:g}" for c in cut[:5])
+    if trigger.until is not None:
+        return segments, f"{len(cut)} {trigger.upon} response window(s) met no later {trigger.until} and ran to the run's end (at {times} s)"
+    return segments, f"{len(cut)} {trigger.upon} response window(s) ran past the run's end and were left out (at {times} s)"
 
 
 def _no_segment_reason(req: Requirement) -> str:
@@ -222,7 +244,7 @@ def _no_segment_reason(req: Requirement) -> str:
 
 
 def _segment_word(req: Requirement) -> str:
-    if req.trigger is not None and req.trigger.for_ is not None:
+    if req.trigger is not None and req.trigger.windowed and req.metric.type not in EVENT_METRICS:
         return f"{req.trigger.upon} response windows"
     return "orbits" if req.scope.per_orbit else "windows"
 

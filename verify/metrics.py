@@ -33,6 +33,7 @@ class Segment:
     signal: str
     limit_si: float  # the requirement's limit, SI (settling: a trigger whose window closed before it is not judged)
     trigger: str = ""  # the trigger's event kind
+    ends: tuple = ()  # times of the trigger's ``until`` events: each closes the settling windows open before it
 
 
 @dataclass(frozen=True)
@@ -144,15 +145,15 @@ def settling_time(t_s: np.ndarray, x: np.ndarray, t0: float, t_end: float, band:
 def _settling(spec, seg: Segment) -> Measure:
     """Per trigger: the settling time within the band (band_fraction of the event's step in the
     signal, or absolute) in the window from the event to just before the signal's command next
-    changes (any event with a step in it), the run's end, or ``window`` after the event, whichever
-    comes first; the worst trigger's time."""
+    changes (any event with a step in it) or the trigger's next ``until`` event, the run's end, or
+    ``window`` after the event, whichever comes first; the worst trigger's time."""
     t, limit_s = seg.t_s, seg.limit_si
     triggers = [e for e in seg.events if spec.band is not None or seg.signal in e.steps]
     if not triggers:
         return Measure(None, reason=f"no {seg.trigger} event with a commanded step in {seg.signal} occurred in the window")
     per_event, hlines, vlines, windows, unjudged, settled_all = [], [], [], [], [], True
     for event in triggers:
-        t_end = next((c - 1e-6 for c in seg.changes if c > event.time_s + 1e-9), float(t[-1]))
+        t_end = next((c - 1e-6 for c in sorted(seg.changes + list(seg.ends)) if c > event.time_s + 1e-9), float(t[-1]))
         if spec.window is not None:
             t_end = min(t_end, event.time_s + spec.window.si)
         band = spec.band.si if spec.band is not None else spec.band_fraction * event.steps[seg.signal]

@@ -79,12 +79,10 @@ def _problems(req: Requirement, preview: Signals, events: set[str], scenario: st
         bound = getattr(req.metric, name, None)
         if bound is not None and si_unit(bound.unit) != channel.unit:
             yield ("metric", name, "unit"), f"{bound.unit!r} does not measure {req.signal} (in {channel.unit!r}; units of it: {', '.join(_units_of(channel.unit))})"
-    for j, condition in enumerate(req.scope.while_):
-        reason = _condition_problem(condition, preview, events)
-        if reason:
-            yield ("scope", "while", j), f"condition {condition!r}: {reason}"
+    yield from _while_problems(req.scope.while_, preview, events)
     named = [(("scope", "after", "event"), req.scope.after.event)] if req.scope.after else []
     named += [(("trigger", "upon"), req.trigger.upon)] if req.trigger else []
+    named += [(("trigger", "until"), req.trigger.until)] if req.trigger and req.trigger.until else []
     for loc, kind in named:
         if kind not in events:
             yield loc, f"scenario {scenario!r} produces no {kind!r} event (it produces: {', '.join(sorted(events)) or 'none'})"
@@ -94,6 +92,22 @@ def _problems(req: Requirement, preview: Signals, events: set[str], scenario: st
         yield loc, f"needs the orbit, and scenario {scenario!r} has no environment (orbit)"
     if isinstance(req.limit, Budget) and "observation_duration" in req.limit.minus and "observation_start" not in events:
         yield ("limit", "minus"), f"observation_duration needs the scenario's observations; {scenario!r} schedules none"
+
+
+def _while_problems(entries, preview: Signals, events: set[str]):
+    """(loc, message) of each ``while`` entry the scenario cannot give: a condition, or an any_of
+    none of whose conditions it can give (one it can give is enough for the OR to hold somewhere)."""
+    for j, entry in enumerate(entries):
+        names = getattr(entry, "any_of", None)
+        if names is None:
+            reason = _condition_problem(entry, preview, events)
+            if reason:
+                yield ("scope", "while", j), f"condition {entry!r}: {reason}"
+            continue
+        reasons = [_condition_problem(name, preview, events) for name in names]
+        if all(reasons):
+            yield ("scope", "while", j, "any_of"), "no condition of the any_of can hold: " + "; ".join(
+                f"{name!r}: {why}" for name, why in zip(names, reasons))
 
 
 def _condition_problem(condition: str, preview: Signals, events: set[str]) -> str:

@@ -4,8 +4,8 @@ gives the meaning of every construct.
 A requirement is prose (``id``, ``text`` as written, ``applies_to``, ``source``, ``rationale``)
 and a checkable part, read as a structured sentence:
 
-    [scope: while CONDITIONS, after EVENT, from/to, per orbit]
-    [trigger: upon EVENT [after N] [for N]]
+    [scope: while CONDITIONS (each a condition or any_of conditions), after EVENT, from/to, per orbit]
+    [trigger: upon EVENT [after N] [for N | until EVENT]]
     SIGNAL [component | reduce] METRIC COMPARISON LIMIT
 
 The metric is one entry of :data:`verify.metrics.METRICS`; its schema is the ``type``-
@@ -97,10 +97,32 @@ class AfterEvent(Strict):
     delay: Delay | None = None
 
 
+def _check_condition(condition: str) -> str:
+    if condition not in CONDITIONS:
+        raise ValueError(f"unknown condition {condition!r}; expected one of {', '.join(CONDITIONS)}")
+    return condition
+
+
+class AnyOf(Strict):
+    """One entry of ``while`` that holds where at least one of its conditions holds (STL's or)."""
+
+    any_of: list[str] = Field(min_length=2, description=f"two or more conditions, of {CONDITIONS}")
+
+    @field_validator("any_of")
+    @classmethod
+    def _known(cls, conditions):
+        return [_check_condition(c) for c in conditions]
+
+    def words(self) -> str:
+        return "(" + " or ".join(self.any_of) + ")"
+
+
 class Scope(Strict):
     """Where the requirement is judged; every part narrows the run (they all must hold)."""
 
-    while_: list[str] = Field(default_factory=list, alias="while", description=f"conditions, of {CONDITIONS}")
+    while_: list[Annotated[Union[Annotated[str, Tag("condition")], Annotated[AnyOf, Tag("any_of")]],
+                           Discriminator(lambda v: "any_of" if isinstance(v, (dict, AnyOf)) else "condition")]] = Field(default_factory=list, alias="while",
+                                            description=f"conditions (all must hold), of {CONDITIONS}, or {{any_of: [...]}}")
     after: AfterEvent | None = None
     from_s: float = Field(0.0, ge=0)
     to_s: float | None = Field(None, ge=0)
@@ -109,10 +131,11 @@ class Scope(Strict):
     @field_validator("while_")
     @classmethod
     def _known_conditions(cls, conditions):
-        for c in conditions:
-            if c not in CONDITIONS:
-                raise ValueError(f"unknown condition {c!r}; expected one of {', '.join(CONDITIONS)}")
-        return conditions
+        return [c if isinstance(c, AnyOf) else _check_condition(c) for c in conditions]
+
+    def conditions(self) -> list[str]:
+        """Every condition the scope names, those inside an any_of included (the channels it reads)."""
+        return [name for c in self.while_ for name in (c.any_of if isinstance(c, AnyOf) else [c])]
 
     @model_validator(mode="after")
     def _ordered(self):
@@ -122,11 +145,24 @@ class Scope(Strict):
 
 
 class Trigger(Strict):
-    """``upon`` each event of a kind; a response window ``after`` a delay and ``for`` a duration."""
+    """``upon`` each event of a kind; a response window ``after`` a delay and ``for`` a duration,
+    or ``until`` the next event of a kind (the run's end when none follows)."""
 
     upon: str = Field(description="event kind, e.g. target_change, thruster_firing, observation_start")
     after: Duration | None = None
     for_: Duration | None = Field(None, alias="for")
+    until: str | None = Field(None, min_length=1, description="event kind that ends each response window, e.g. observation_end")
+
+    @model_validator(mode="after")
+    def _one_end(self):
+        if self.for_ is not None and self.until is not None:
+            raise FieldError(("until",), "a response window ends after 'for' a duration or 'until' an event: give one, not both")
+        return self
+
+    @property
+    def windowed(self) -> bool:
+        """Each event opens a response window (``for`` or ``until``)."""
+        return self.for_ is not None or self.until is not None
 
 
 # --- metrics: one model per entry of verify.metrics.METRICS -------------------------------------
@@ -244,20 +280,31 @@ class Requirement(Strict):
             raise FieldError(("probability" if self.probability is None else "confidence",),
                              "a statistical criterion needs both probability and confidence (e.g. probability: 0.99, confidence: 0.95)")
         self._tolerance_consistent()
+        self._trigger_consistent()
         kind = self.metric.type
-        if kind in EVENT_METRICS:
-            if self.trigger is None:
-                raise FieldError(("metric", "type"), f"{kind} is judged per event: it needs a trigger (e.g. trigger: {{upon: target_change}})")
-            if self.trigger.for_ is not None or self.trigger.after is not None:
-                raise FieldError(("trigger",), f"{kind} is judged at (or from) each event: trigger 'after' and 'for' do not apply")
-        if kind not in EVENT_METRICS + ("fraction_within",) and self.trigger is not None and self.trigger.for_ is None:
-            raise FieldError(("trigger",), f"with a trigger, {kind} is computed over each event's response window: give its length (for: {{value: 15, unit: min}})")
         if isinstance(self.limit, Budget) and kind not in ("settling_time", "lock_duration"):
             raise FieldError(("limit",), f"a time budget limits a time: metric {kind} does not measure one")
         if kind in ("settling_time",) and isinstance(self.limit, Quantity) and self.limit.value <= 0:
             raise FieldError(("limit", "value"), f"a settling time limit must be positive, got {self.limit.value:g}")
         return self
 
+
+    def _trigger_consistent(self):
+        """The per-event metrics need a trigger and take no response window (settling_time may end
+        its windows ``until`` an event); every other metric with a trigger needs one (``for`` or
+        ``until``), except fraction_within, which without one counts the events."""
+        kind, trigger = self.metric.type, self.trigger
+        if kind in EVENT_METRICS:
+            if trigger is None:
+                raise FieldError(("metric", "type"), f"{kind} is judged per event: it needs a trigger (e.g. trigger: {{upon: target_change}})")
+            if trigger.for_ is not None or trigger.after is not None:
+                raise FieldError(("trigger",), f"{kind} is judged at (or from) each event: trigger 'after' and 'for' do not apply")
+            if trigger.until is not None and kind != "settling_time":
+                raise FieldError(("trigger", "until"), f"{kind} is judged at each event: 'until' applies to settling_time and "
+                                 "to the metrics of a response window, not to it")
+        elif kind != "fraction_within" and trigger is not None and not trigger.windowed:
+            raise FieldError(("trigger",), f"with a trigger, {kind} is computed over each event's response window: give its "
+                             "length (for: {value: 15, unit: min}) or the event that ends it (until: observation_end)")
 
     def _tolerance_consistent(self):
         """``within`` needs a tolerance > 0 in a unit of the limit's quantity, and a plain limit;
@@ -304,7 +351,8 @@ class RequirementFile(Strict):
 
 def statement(req: Requirement) -> str:
     """The requirement's checkable part as one structured sentence (docs/requirements-language.md):
-    "[while C,] [after E,] [per orbit,] [upon E [after N] [for N],] the METRIC of SIGNAL <= LIMIT"."""
+    "[while C,] [after E,] [per orbit,] [upon E [after N] [for N | until the next E],] the METRIC of SIGNAL <= LIMIT";
+    an any_of entry of ``while`` reads "(C1 or C2)"."""
     from verify.metrics import METRICS
 
     parts = []
@@ -312,7 +360,7 @@ def statement(req: Requirement) -> str:
     if s.from_s or s.to_s is not None:
         parts.append(f"from {s.from_s:g} s" + (f" to {s.to_s:g} s" if s.to_s is not None else ""))
     if s.while_:
-        parts.append("while " + " and ".join(s.while_))
+        parts.append("while " + " and ".join(c.words() if isinstance(c, AnyOf) else c for c in s.while_))
     if s.after is not None:
         parts.append(f"after {s.after.event}" + (f" + {s.after.delay.value:g} {s.after.delay.unit}" if s.after.delay else ""))
     if s.per_orbit:
@@ -324,6 +372,8 @@ def statement(req: Requirement) -> str:
             words += f", after {t.after.value:g} {t.after.unit}"
         if t.for_ is not None:
             words += f", for {t.for_.value:g} {t.for_.unit}"
+        if t.until is not None:
+            words += f", until the next {t.until}"
         parts.append(words)
     signal = req.signal + (f"[{req.component}]" if req.component is not None else "")
     if METRICS[req.metric.type].magnitude:

@@ -20,7 +20,8 @@ differently:
 Not supported on a streamed run (bad input, found before it flies; :func:`problems`):
 ``settling_time``; ``percentile``, ``lock_duration``, ``stability`` and ``at_events`` over a
 whole-run scope (they need the whole series at once: give them a ``per_orbit`` scope); limits
-measured from the run (``from: orbit_period``). Streamed runs write no plots and no findings
+measured from the run (``from: orbit_period``); response windows that end at an event (trigger
+``until``). Streamed runs write no plots and no findings
 (both need the whole series).
 """
 
@@ -59,6 +60,8 @@ def problem(req: Requirement) -> str:
     metric = req.metric.type
     if isinstance(req.limit, Budget):
         return "a limit measured from the run (from: orbit_period) needs the whole run in memory"
+    if req.trigger is not None and req.trigger.until is not None:
+        return "a window that ends at an event (trigger 'until') needs the whole run in memory"
     windowed = req.scope.per_orbit or (req.trigger is not None and req.trigger.for_ is not None)
     if windowed and metric not in WINDOWED:
         return f"metric {metric} reads past its window (to the next command change); not supported on a streamed run"
@@ -71,7 +74,7 @@ def problem(req: Requirement) -> str:
 def _names(req: Requirement) -> list[str]:
     """The channels the requirement's signal and scope read."""
     names = [req.signal]
-    for condition in req.scope.while_:
+    for condition in req.scope.conditions():
         names.append("mode" if condition.startswith("mode_") else "sunlit_fraction")
     return names
 

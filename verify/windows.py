@@ -63,9 +63,26 @@ def condition_mask(condition: str, signals: Signals, member: int) -> np.ndarray:
     raise WindowError(f"unknown condition {condition!r}")
 
 
+def next_event_time(events: list[Event], kind: str, after_s: float) -> float | None:
+    """The time of the first ``kind`` event strictly after ``after_s`` (None when none follows):
+    where a response window ``until`` that event ends."""
+    return min((e.time_s for e in events if e.kind == kind and e.time_s > after_s + _EPS), default=None)
+
+
+def while_mask(entry, signals: Signals, member: int) -> np.ndarray:
+    """Samples where one ``while`` entry holds: a condition, or an ``any_of`` entry's OR of its
+    conditions (STL's or: the union of their samples)."""
+    names = getattr(entry, "any_of", None) or [entry]
+    mask = np.zeros(signals.t_s.size, dtype=bool)
+    for name in names:
+        mask |= condition_mask(name, signals, member)
+    return mask
+
+
 def scope_mask(scope, signals: Signals, member: int) -> np.ndarray:
     """Samples of the run inside ``scope`` (verify.requirements.Scope): the time bounds, after the
-    first ``after`` event (plus its delay), and while every condition holds."""
+    first ``after`` event (plus its delay), and while every ``while`` entry holds (a condition, or
+    any one of an ``any_of``'s)."""
     t = signals.t_s
     mask = t >= scope.from_s - _EPS
     if scope.to_s is not None:
@@ -74,8 +91,8 @@ def scope_mask(scope, signals: Signals, member: int) -> np.ndarray:
         first = next((e.time_s for e in signals.events_for(member) if e.kind == scope.after.event), None)
         start = np.inf if first is None else first + (0.0 if scope.after.delay is None else scope.after.delay.si)
         mask &= t >= start - _EPS
-    for condition in scope.while_:
-        mask &= condition_mask(condition, signals, member)
+    for entry in scope.while_:
+        mask &= while_mask(entry, signals, member)
     return mask
 
 
