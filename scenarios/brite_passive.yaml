@@ -110,4 +110,4 @@ simulation:
 
 requirements:
   - file: ../requirements/brite.yaml
-    ids: [DET-BRITE]
+    ids: [DET-BRITE, DET-BRITE.X, DET-BRITE.Y, DET-BRITE.Z, DET-BRITE.ECLIPSE]

@@ -137,7 +137,7 @@ simulation:
 
 requirements:
   - file: ../requirements/canx45.yaml
-    ids: [AC.07, AC.16, AC.17]
+    ids: [AC.07, AC.16.G, AC.17]
 
 # Dispersions (adcs.scenario.dispersions): each member draws its own deviations from the nominal
 # values above; the flight software keeps its nominal design (the controller and the EKF are

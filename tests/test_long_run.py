@@ -149,7 +149,9 @@ REQUIREMENTS = [  # (requirement, exact): per-orbit and windowed metrics bit for
     (_req(trigger={"upon": "observation_start", "for": {"value": 600, "unit": "s"}}, metric="max"), True),
     (_req(metric="max", signal="determination_error", limit={"value": 60, "unit": "arcsec"}), True),
     (_req(scope={"while": ["observing"]}), False),  # AC.10
-    (_req(signal="determination_error", limit={"value": 60, "unit": "arcsec"}), False),  # DET-BRITE
+    (_req(signal="determination_error", limit={"value": 60, "unit": "arcsec"}), False),
+    (_req(scope={"while": [{"any_of": ["observing", "eclipse"]}]}, signal="determination_error",
+          limit={"value": 60, "unit": "arcsec"}), False),  # an OR of conditions, as DET-BRITE's
     (_req(scope={"while": ["eclipse"]}, metric={"type": "fraction_within", "bound": {"value": 0.5, "unit": "deg"}},
           comparison=">=", limit={"value": 0.9, "unit": "1"}), False),
     (_req(metric="mean"), False),

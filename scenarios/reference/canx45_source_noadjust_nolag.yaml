@@ -144,7 +144,7 @@ simulation:
 
 requirements:
   - file: ../../requirements/canx45.yaml
-    ids: [AC.07, AC.17]
+    ids: [AC.07, AC.16.G, AC.17]
   - file: results.yaml
     ids: [SRC.CANX.DET.X, SRC.CANX.DET.Y, SRC.CANX.DET.Z, SRC.CANX.DET.ECLIPSE, SRC.CANX.FIRE.MEAN, SRC.CANX.FIRE.STD,
           SRC.CANX.FIRE.WITHIN5]
