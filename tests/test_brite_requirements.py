@@ -35,7 +35,8 @@ def test_every_brite_requirement_is_measured_and_judged_by_its_comparison(result
     """Each verdict is pass exactly when value <comparison> limit, its margin the signed distance
     (limit - value for <=, value - limit for >=); exit 0 exactly when all pass."""
     code, reqs, _, _ = results
-    assert [r["id"] for r in reqs] == ["AC.10", "AC.11", "AC.12", "AC.13", "DET-BRITE"]
+    assert [r["id"] for r in reqs] == ["AC.10", "AC.11", "AC.12", "AC.13", "DET-BRITE", "DET-BRITE.X", "DET-BRITE.Y",
+                                       "DET-BRITE.Z", "DET-BRITE.ECLIPSE"]
     for r in reqs:
         meets = r["value"] <= r["limit"] if r["comparison"] == "<=" else r["value"] >= r["limit"]
         assert r["verdict"] == ("pass" if meets else "fail"), r
@@ -45,21 +46,34 @@ def test_every_brite_requirement_is_measured_and_judged_by_its_comparison(result
 
 
 def test_brite_values_are_the_hand_computed_ones(results):
-    """DET-BRITE: RMS of determination_error over the run, arcsec; AC.10: RMS of the telescope
-    pointing error over the observation [1200, 2100) s, deg; AC.13: the settling time into the
-    0.5 deg band after the slew at 600 s, min (tests/test_mission_scenarios.py's hand evaluation)."""
+    """DET-BRITE: RMS of determination_error over the observation [1200, 2100) s (the run has no
+    passive mode), arcsec, and per axis; DET-BRITE.ECLIPSE over the eclipse samples; AC.10: RMS of
+    the telescope pointing error over the observation, deg; AC.11: the largest peak-to-peak of
+    the telescope pointing error over 61 samples (60 s) of the observation; AC.13: the settling
+    time into the 0.5 deg band after the slew at 600 s, its window ending at the observation's
+    end, min (tests/test_mission_scenarios.py's hand evaluation)."""
     from test_mission_scenarios import rms, settling_by_hand
 
     _, reqs, npz, _ = results
     r = {req["id"]: req for req in reqs}
     t = npz["t_s"]
-    assert r["DET-BRITE"]["value"] == pytest.approx(np.rad2deg(rms(npz["determination_error"][0])) * 3600, rel=1e-6)
     observing = (t >= 1200.0) & (t < 2100.0)
+    arcsec = np.deg2rad(1 / 3600)
+    assert r["DET-BRITE"]["value"] == pytest.approx(rms(npz["determination_error"][0][observing]) / arcsec, rel=1e-6)
+    for k, axis in enumerate("XYZ"):
+        by_hand = rms(npz["determination_error_b"][0][observing, k]) / arcsec
+        assert r[f"DET-BRITE.{axis}"]["value"] == pytest.approx(by_hand, rel=1e-6)
+    eclipse = npz["sunlit_fraction"][0] < 1.0 - 1e-9
+    assert r["DET-BRITE.ECLIPSE"]["value"] == pytest.approx(rms(npz["determination_error"][0][eclipse]) / arcsec, rel=1e-6)
+    held = npz["pointing_error_telescope"][0][observing]
+    ptp = max(np.ptp(held[i:i + 61]) for i in range(held.size - 60))
+    assert r["AC.11"]["value"] == pytest.approx(np.rad2deg(ptp) * 60, rel=1e-9)
     assert r["AC.10"]["value"] == pytest.approx(np.rad2deg(rms(npz["pointing_error_telescope"][0][observing])), rel=1e-6)
     from adcs.core.signals import Signals
 
     signals = Signals.load(results[3])
-    worst = settling_by_hand(signals, "pointing_error_telescope", lambda e: np.deg2rad(0.5), np.inf, 60.0 * r["AC.13"]["limit"])
+    worst = settling_by_hand(signals, "pointing_error_telescope", lambda e: np.deg2rad(0.5), np.inf, 60.0 * r["AC.13"]["limit"],
+                             until="observation_end")
     assert worst is not None and worst[1] and r["AC.13"]["value"] * 60.0 == pytest.approx(worst[0], abs=1e-9)
 
 

@@ -2,11 +2,12 @@
 verdict is the one the run's own signals give when its requirement's sentence is evaluated here
 by hand (not by verify.metrics):
 
-- RMS of a signal over the run (AC.07, DET-BRITE) or while observing (AC.10);
+- RMS of a signal over the run (AC.07), while observing (AC.10), while observing or passive
+  (DET-BRITE, total and per axis) or in eclipse (DET-BRITE.ECLIPSE);
 - the RMS of the thruster pointing error at the first sample at or after each firing (AC.17);
-- a settling time (AC.16, AC.13): after each target change, the first sample from which the error
-  stays within the band up to the end of its window (the next command change of the signal, the
-  window length, or the run's end); a window that closes unsettled before the limit is left out,
+- a settling time (AC.16.G, AC.13): after each target change, the first sample from which the error
+  stays within the band up to the end of its window (the next command change of the signal or,
+  for AC.13, the next observation_end, the window length, or the run's end); a window that closes unsettled before the limit is left out,
   one that closes unsettled after it is a failing lower bound;
 - a per-orbit requirement in a run shorter than an orbit (AC.12) is untested, with its reason.
 The verdict is then pass exactly when the value meets the limit.
@@ -35,10 +36,11 @@ def rms(x) -> float:
     return float(np.sqrt(np.mean(np.square(x))))
 
 
-def settling_by_hand(signals: Signals, signal: str, band_of, window_s: float, limit_s: float):
-    """(worst settling time s, settled) over the judged target changes, None if none is judged."""
+def settling_by_hand(signals: Signals, signal: str, band_of, window_s: float, limit_s: float, until: str | None = None):
+    """(worst settling time s, settled) over the judged target changes, None if none is judged;
+    ``until``: an event kind that also closes each window (AC.13's observation_end)."""
     t, x = signals.t_s, np.abs(signals[signal][0])
-    changes = sorted(e.time_s for e in signals.events if e.kind in COMMAND_CHANGES and signal in e.steps)
+    changes = sorted(e.time_s for e in signals.events if (e.kind in COMMAND_CHANGES and signal in e.steps) or e.kind == until)
     worst = None
     for event in (e for e in signals.events if e.kind == "target_change"):
         later = [c for c in changes if c > event.time_s]
@@ -60,18 +62,40 @@ def settling_by_hand(signals: Signals, signal: str, band_of, window_s: float, li
 def expected_value(req: dict, data: dict, signals: Signals):
     """The requirement's value in its unit, by hand (module docstring); None when untested."""
     t, unit = signals.t_s, UNIT[req["unit"]]
-    if req["id"] in ("AC.07", "DET-BRITE"):
+    if req["id"] == "AC.07":
         return rms(signals["determination_error"][0]) / unit
+    if req["id"].startswith("DET-BRITE"):
+        window = acquisition(t, data) if req["id"] != "DET-BRITE.ECLIPSE" else signals["sunlit_fraction"][0] < 1.0 - 1e-9
+        axis = {"DET-BRITE.X": 0, "DET-BRITE.Y": 1, "DET-BRITE.Z": 2}.get(req["id"])
+        error = signals["determination_error"][0] if axis is None else signals["determination_error_b"][0][:, axis]
+        return rms(error[window]) / unit if window.any() else None
     if req["id"] == "AC.17":
         firings = [e.time_s for e in signals.events if e.kind == "thruster_firing"]
         at = [np.searchsorted(t, f - 1e-9) for f in firings]
         return rms(signals["pointing_error_thruster"][0][at]) / unit if at else None
     if req["id"] == "AC.10":
-        observing = np.zeros(t.size, bool)
-        for obs in data["observations"]:
-            observing |= (t >= obs["start_s"]) & (t < obs["start_s"] + obs["duration_s"])
+        observing = observing_mask(t, data)
         return rms(signals["pointing_error_telescope"][0][observing]) / unit if observing.any() else None
     raise KeyError(req["id"])
+
+
+def observing_mask(t, data: dict) -> np.ndarray:
+    """The scheduled observations' samples, [start, start + duration)."""
+    observing = np.zeros(t.size, bool)
+    for obs in data.get("observations", []):
+        observing |= (t >= obs["start_s"]) & (t < obs["start_s"] + obs["duration_s"])
+    return observing
+
+
+def acquisition(t, data: dict) -> np.ndarray:
+    """DET-BRITE's window: observing, or in the passive mode (the scenario's mode schedule, each
+    entry in force until the next)."""
+    passive = np.zeros(t.size, bool)
+    modes = data["flight_software"].get("modes", [])
+    for k, entry in enumerate(modes):
+        end = modes[k + 1]["time_s"] if k + 1 < len(modes) else np.inf
+        passive |= (entry["mode"] == "passive") & (t >= entry["time_s"]) & (t < end)
+    return observing_mask(t, data) | passive
 
 
 @pytest.fixture(scope="module", params=MISSIONS)
@@ -101,7 +125,7 @@ def test_rms_and_at_event_verdicts_are_the_hand_computed_ones(mission):
     """AC.07, DET-BRITE, AC.17, AC.10: the value computed here from the signals, to 1e-6; pass
     exactly when it is <= the limit."""
     _, data, _, reqs, signals = mission
-    checked = [r for r in reqs.values() if r["id"] in ("AC.07", "DET-BRITE", "AC.17", "AC.10")]
+    checked = [r for r in reqs.values() if r["id"] in ("AC.07", "AC.17", "AC.10") or r["id"].startswith("DET-BRITE")]
     assert checked
     for r in checked:
         value = expected_value(r, data, signals)
@@ -113,17 +137,18 @@ def test_rms_and_at_event_verdicts_are_the_hand_computed_ones(mission):
 
 
 def test_settling_verdicts_are_the_hand_computed_ones(mission):
-    """AC.16 (band 2 % of each slew's step, 150 s windows, limit 50 s) and AC.13 (band 0.5 deg,
-    its limit from the orbit): the worst judged settling time computed here, to the 1 s grid."""
+    """AC.16.G (band 5 deg, 150 s windows, limit 50 s) and AC.13 (band 0.5 deg, each window ending
+    at the next observation_end, its limit from the orbit): the worst judged settling time
+    computed here, to the 1 s grid."""
     _, _, _, reqs, signals = mission
-    for rid, band_of, window_s in (("AC.16", lambda e: 0.02 * e.steps["pointing_error_thruster"], 150.0),
-                                   ("AC.13", lambda e: 0.5 * UNIT["deg"], np.inf)):
+    for rid, band_of, window_s, until in (("AC.16.G", lambda e: 5.0 * UNIT["deg"], 150.0, None),
+                                          ("AC.13", lambda e: 0.5 * UNIT["deg"], np.inf, "observation_end")):
         if rid not in reqs:
             continue
         r = reqs[rid]
-        signal = "pointing_error_thruster" if rid == "AC.16" else "pointing_error_telescope"
-        worst = settling_by_hand(signals, signal, band_of, window_s, r["limit"] * UNIT[r["unit"]])
-        assert worst is not None or rid != "AC.16"  # the first thrust cycles' slews are judged
+        signal = "pointing_error_thruster" if rid == "AC.16.G" else "pointing_error_telescope"
+        worst = settling_by_hand(signals, signal, band_of, window_s, r["limit"] * UNIT[r["unit"]], until)
+        assert worst is not None or rid != "AC.16.G"  # the first thrust cycles' slews are judged
         if worst is None:
             assert r["verdict"] == "untested" and r["note"], r
             continue
@@ -137,4 +162,5 @@ def test_a_per_orbit_requirement_in_a_run_shorter_than_an_orbit_is_untested(miss
     _, _, _, reqs, _ = mission
     if "AC.12" in reqs:
         assert reqs["AC.12"]["verdict"] == "untested" and "orbit" in reqs["AC.12"]["note"], reqs["AC.12"]
-    assert set(reqs) <= {"AC.07", "AC.16", "AC.17", "AC.10", "AC.11", "AC.12", "AC.13", "DET-BRITE"}
+    assert set(reqs) <= {"AC.07", "AC.16.G", "AC.17", "AC.10", "AC.11", "AC.12", "AC.13", "DET-BRITE", "DET-BRITE.X",
+                         "DET-BRITE.Y", "DET-BRITE.Z", "DET-BRITE.ECLIPSE"}
