@@ -83,11 +83,11 @@ def _flips(verdicts, name):
 
 
 def test_a_broken_spacecraft_flips_what_it_should_and_only_that(verdicts):
-    assert verdicts["nominal"]["AC.07"]["verdict"] == verdicts["nominal"]["AC.17"]["verdict"] == "pass"
-    # a failed wheel: the thruster cannot be pointed; determination does not depend on the wheel
-    assert _flips(verdicts, "failed_wheel") == {"AC.17"}
+    assert all(verdicts["nominal"][rid]["verdict"] == "pass" for rid in ("AC.07", "AC.16.G", "AC.17"))
+    # a failed wheel: the thruster can be neither slewed nor pointed; determination does not depend on the wheel
+    assert _flips(verdicts, "failed_wheel") == {"AC.16.G", "AC.17"}
     # 10x the gyro bias, estimated by the filter's bias states: absorbed, nothing flips
     assert _flips(verdicts, "gyro_bias_10x") == set()
     assert abs(verdicts["gyro_bias_10x"]["AC.07"]["value"] - verdicts["nominal"]["AC.07"]["value"]) < 0.1
-    # the same bias unestimated: determination fails, and the thruster pointing with it
-    assert _flips(verdicts, "gyro_bias_10x_unestimated") == {"AC.07", "AC.17"}
+    # the same bias unestimated: determination fails, and the thruster's slews and pointing with it
+    assert _flips(verdicts, "gyro_bias_10x_unestimated") == {"AC.07", "AC.16.G", "AC.17"}
