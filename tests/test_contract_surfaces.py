@@ -138,7 +138,7 @@ def _requirement(rid, **changes):
                   limit={"value": 90, "unit": "%"}), "metric.bound.value", "cannot be negative"),
     (_requirement("AC.16", metric={"type": "settling_time", "band": {"value": 0, "unit": "deg"}}), "metric.band.value",
      "a settling band must be positive"),
-    (_requirement("AC.17", id="AC.07"), "requirements[2].id", "requirement id 'AC.07' appears twice (first as requirements[0])"),
+    (_requirement("AC.17", id="AC.07"), "requirements[3].id", "requirement id 'AC.07' appears twice (first as requirements[0])"),
 ])
 def test_a_requirement_construct_that_cannot_hold_is_refused_at_its_entry(scenario_variant, capsys, no_flight, edit, field, message):
     path = scenario_variant("canx45_ato.yaml", edit_requirements=edit)
