@@ -190,6 +190,7 @@ def test_unsupported_requirements_on_a_streamed_run_are_named():
                                       metric={"type": "settling_time", "band": {"value": 0.5, "unit": "deg"}},
                                       limit={"value": 30, "unit": "min"}))
     assert "per orbit" in problem(_req(metric={"type": "percentile", "q": 95}))
+    assert "until" in problem(_req(trigger={"upon": "observation_start", "until": "observation_end"}, metric="max"))
 
 
 def _write(tmp_path, scenario_data: dict) -> Path:
