@@ -23,7 +23,7 @@ spacecraft:
   wheels:               # three orthogonal wheels (reference section 5)
     - &wheel
       axis_b: [1, 0, 0]
-      rotor_inertia_kg_m2: 5.16e-5      # reference section 5
+      preset: sinclair_rw               # rotor 5.16e-5 kg m^2, 7 s torque loop, drop-out below 10 rad/s (reference section 5)
       # ASSUMPTION: the source gives no maximum torque or speed. 2 mN m and 6000 rpm
       # (5.16e-5 kg m^2 x 628 rad/s = 32 mN m s) are typical of a 30 mN m s nanosatellite wheel.
       max_torque_mn_m: 2.0
@@ -52,7 +52,7 @@ flight_software:
     # DESIGN CHOICE: the specification is 2 % settling <= 50 s with 5 % overshoot. With ideal
     # wheels a 40 s design settled the 90 deg slew in 42 s (the rule Ts = 4/(zeta wn) is 3.4 %
     # optimistic at zeta = 0.69 and the 25 rad/s bias slows the slowest closed-loop mode).
-    # With the Sinclair wheel model at its reference defaults (7 s torque loop, drop-outs below
+    # With the Sinclair wheel preset, sinclair_rw (7 s torque loop, drop-outs below
     # 10 rad/s: after this slew the x wheel holds the bias momentum near 0 rad/s) the 40 s
     # design settles in 56 s and fails; a 30 s design settles in 31 s. The design spec
     # therefore carries margin against the requirement.
