@@ -4,7 +4,7 @@
     python scripts/behaviour_snapshot.py compare BEFORE AFTER
 
 `fly` runs ``adcs-verify SCENARIO --out DIR/<scenario> --no-cache`` for every
-``scenarios/*.yaml`` and ``scenarios/studies/*.yaml`` of CHECKOUT (default: this one) with
+``scenarios/*.yaml``, ``scenarios/studies/*.yaml`` and ``scenarios/reference/*.yaml`` of CHECKOUT (default: this one) with
 CHECKOUT first on the path, plus a 4-member campaign of the Monte Carlo scenario. The 100-day
 streamed run (``scenarios/long``) is left out: it flies for many minutes; the streamed path is
 compared with the in-memory one by the test suite. `compare` checks every array of every
@@ -29,8 +29,9 @@ CAMPAIGN = ("canx45_ato_monte_carlo", ["--monte-carlo", "4"])
 
 
 def scenarios(root: Path) -> list[tuple[str, Path, list[str]]]:
-    paths = sorted(root.glob("scenarios/*.yaml")) + sorted(root.glob("scenarios/studies/*.yaml"))
-    cases = [(p.stem, p, []) for p in paths]
+    paths = [p for folder in ("", "studies/", "reference/") for p in sorted(root.glob(f"scenarios/{folder}*.yaml"))
+             if p.name != "results.yaml"]  # reference/results.yaml: the source's figures, not a scenario
+    cases = [(p.parent.name + "_" + p.stem if p.parent.name == "reference" else p.stem, p, []) for p in paths]
     name, options = CAMPAIGN
     cases.append((f"{name}_campaign", root / "scenarios" / f"{name}.yaml", options))
     return cases

@@ -200,6 +200,21 @@ def test_a_time_budget_is_measured_from_the_run():
     assert verdict.value == pytest.approx(np.ceil(50 * np.log(100)) / 60.0, abs=1 / 60)
 
 
+def test_a_time_budget_of_an_observation_that_never_comes_is_untested_not_a_crash():
+    """A run cut before its first observation: AC.13's trigger never fires and its budget (less the
+    observation's duration) cannot be measured; the verdict is untested, its limit unknown."""
+    r, v, _ = _circular_orbit(6000, 1.0)
+    s = signals(np.zeros(6000), [Event("target_change", 100.0, {"x": 1.0})], r_i=(r, "m"), v_i=(v, "m/s"),
+                sunlit_fraction=(np.ones(6000), "1"))
+    budget = {"from": "orbit_period", "minus": ["observation_duration"], "unit": "min"}
+    settle = {"type": "settling_time", "band": {"value": 0.01, "unit": "rad"}}
+    verdict = evaluate(req(settle, budget, trigger={"upon": "observation_start"}), s)
+    assert verdict.verdict == "untested" and "observation_start never occurs" in verdict.note
+    assert np.isnan(verdict.limit) and verdict.value is None and verdict.margin is None
+    fired = evaluate(req(settle, budget, trigger={"upon": "target_change"}), s)  # the trigger fires: the limit is missing
+    assert fired.verdict == "error" and "observation duration" in fired.note
+
+
 def test_statements_read_as_structured_sentences():
     spec = req("rms", (0.5, "deg"), scope={"while": ["observing"], "per_orbit": True})
     assert statement(spec) == "while observing, in each orbit, the RMS of |x| <= 0.5 deg"

@@ -9,6 +9,8 @@ simulator.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from adcs.core.signals import Signals
@@ -61,6 +63,11 @@ def evaluate(req: Requirement, signals: Signals, *, member: int = 0) -> Verdict:
     x = select(req, raw, spec.magnitude)
     try:
         limit_si, limit = _limit(req, signals, member)
+    except WindowError as err:  # a budget the run cannot measure: untested when its trigger never comes
+        never = req.trigger is not None and all(e.kind != req.trigger.upon for e in signals.events_for(member))
+        return make_verdict(req, member, UNTESTED if never else ERROR,
+                            note=f"{req.trigger.upon} never occurs in the run; {err}" if never else str(err))
+    try:
         mask = scope_mask(req.scope, signals, member)
         segments, cut = _segments(req, signals, member, x, mask, limit_si)
     except WindowError as err:
@@ -85,7 +92,7 @@ def make_verdict(req: Requirement, member: int, kind: str, value_si=None, note="
                  limit=None) -> Verdict:
     """A Verdict of ``req``: kind "measured" is compared with the limit; a lower bound can only fail."""
     unit = req.limit.unit
-    limit = req.limit.value if limit is None else limit
+    limit = getattr(req.limit, "value", math.nan) if limit is None else limit  # a budget not measured: unknown
     value = None if value_si is None else from_si(value_si, unit)
     margin = normalised = None
     if kind == "measured":
