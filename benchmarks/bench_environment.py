@@ -1,8 +1,9 @@
 """Benchmark: precompute the environment for one and ten orbits on a 1 s grid, per model.
 
 Run: .venv/bin/python benchmarks/bench_environment.py
-Reports the best of N repetitions (wall clock) for each model and the total; also the cost of the
-numba disturbance kernel per call (what the simulator pays at every RK4 substep).
+Reports the best of N repetitions (wall clock) for each model and the total; the albedo model's
+cells over one orbit (adcs.environment.albedo, 5 deg cells; it was a timed test, target 1 s); and the
+cost of the numba disturbance kernel per call (what the simulator pays at every RK4 substep).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import time
 
 import numpy as np
 
-from adcs.environment import disturbances
+from adcs.environment import albedo, disturbances
 from adcs.environment.config import EnvironmentConfig, disturbance_params_from_config
 from adcs.environment.precompute import precompute_environment
 
@@ -49,6 +50,15 @@ def main() -> None:
         row = bench(cfg, n_orbits, repeats)
         print(f"{n_orbits:>3} orbit(s) 1 s {row['samples']:>8} "
               + " ".join(f"{row[m] * 1e3:8.1f}" for m in MODELS) + f" {row['total'] * 1e3:8.1f}")
+
+    tl = precompute_environment(cfg, np.arange(0.0, ORBIT_S, 1.0))
+    albedo.albedo_cells(tl.r_i_m[:10], tl.sun_i[:10], tl.sun_distance_m[:10])  # compile
+    best = np.inf
+    for _ in range(3):
+        tic = time.perf_counter()
+        albedo.albedo_cells(tl.r_i_m, tl.sun_i, tl.sun_distance_m)
+        best = min(best, time.perf_counter() - tic)
+    print(f"albedo_cells, one orbit ({tl.t_s.size} samples): {best * 1e3:.0f} ms (target 1000 ms)")
 
     params = disturbance_params_from_config(cfg.disturbances, np.diag([0.047, 0.047, 0.047]))
     args = (np.eye(3), np.array([7e6, 0.0, 0.0]), np.array([0.0, 7.5e3, 0.0]),

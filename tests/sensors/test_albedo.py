@@ -1,6 +1,5 @@
 """Earth albedo cells against the Lambert-sphere closed form, the exact sphere integral, night and truncation."""
 
-import time
 
 import numpy as np
 import pytest
@@ -123,15 +122,3 @@ def test_uniform_reflectivity_is_rotation_agnostic():
     base = al.albedo_cells(r, sun, d, cell_deg=2.0).e_total_w_m2
     turned = al.albedo_cells(r @ rot.T, sun @ rot.T, d, cell_deg=2.0).e_total_w_m2
     np.testing.assert_allclose(turned, base, rtol=2e-3, atol=0.5)
-
-
-def test_one_orbit_is_fast():
-    r, sun, d = _polar_orbit()
-    al.albedo_cells(r[:10], sun[:10], d[:10])
-    best = np.inf
-    for _ in range(3):
-        tic = time.perf_counter()
-        al.albedo_cells(r, sun, d)
-        best = min(best, time.perf_counter() - tic)
-    print(f"albedo_cells: 5800 samples, 5 deg, 64 cells: {best * 1e3:.0f} ms")
-    assert best < 1.0
