@@ -1,6 +1,5 @@
 """Earth albedo cells against the Lambert-sphere closed form, the exact sphere integral, night and truncation."""
 
-
 import numpy as np
 import pytest
 
