@@ -32,6 +32,10 @@ integrated by RK4; the error dynamics d(dx)/dt = F dx + w along the estimate,
 Phi = product over the RK4 steps h of (1 + F h + (F h)^2 / 2) with F at each step's midpoint (the
 series' error per step is (F h)^3 / 6), P <- Phi P Phi^T + Q,
 Q = diag(T^2 I^-1 diag(sigma_tau^2) I^-T, sigma_theta^2 1, sigma_beta^2 1).
+F's bias rows and columns are zero, so every step's transition and Phi are diag(block, 1) with a
+6 x 6 block on [d_omega, d_theta]: the products run over that block only. Each sum then has the
+full 9 x 9 product's non-zero terms in the same order (a product with an exact zero adds +0.0,
+which changes no sum), so the result is the full product's bit for bit, at a third of the work.
 
 Measurement blocks (3 rows each, residual r = z - h(x_est), H = dh/d(dx)):
     gyro          z = omega_meas,            h = omega + beta,        H = [1, 0, 1]
@@ -56,6 +60,7 @@ from numba import njit
 from adcs.core.attitude import quat_derivative, quat_multiply_into
 
 N_ERROR = 9  # [d_omega, d_theta, d_beta]
+N_DYNAMIC = 6  # [d_omega, d_theta]: the error states F moves (the bias is a random walk)
 N_NOMINAL = 10  # [omega, q, beta]
 
 #: the measurement blocks, in the order of their codes (the rows of the estimator's view of the
@@ -94,7 +99,8 @@ def _model_derivative_into(s, inertia, inertia_inv, h_w, u_b, out):
 
 @njit(cache=True)
 def _step_transition_into(x, dt, inertia, inertia_inv, h_w, A, step):
-    """step = 1 + A + A^2 / 2 with A = F dt, F the error dynamics at x (module docstring)."""
+    """step = 1 + A + A^2 / 2 with A = F dt, F the error dynamics at x (module docstring): its
+    [d_omega, d_theta] block (N_DYNAMIC, N_DYNAMIC) only, the rest of step is not written."""
     w0, w1, w2 = x[0], x[1], x[2]
     hb0 = inertia[0, 0] * w0 + inertia[0, 1] * w1 + inertia[0, 2] * w2 + h_w[0]
     hb1 = inertia[1, 0] * w0 + inertia[1, 1] * w1 + inertia[1, 2] * w2 + h_w[1]
@@ -119,10 +125,10 @@ def _step_transition_into(x, dt, inertia, inertia_inv, h_w, A, step):
     A[3, 4], A[3, 5] = dt * w2, -dt * w1
     A[4, 3], A[4, 5] = -dt * w2, dt * w0
     A[5, 3], A[5, 4] = dt * w1, -dt * w0
-    for i in range(N_ERROR):
-        for j in range(N_ERROR):
+    for i in range(N_DYNAMIC):  # the bias block of step is the identity (block structure, module docstring)
+        for j in range(N_DYNAMIC):
             acc = 0.0
-            for m in range(N_ERROR):
+            for m in range(N_DYNAMIC):
                 acc += A[i, m] * A[m, j]
             step[i, j] = A[i, j] + 0.5 * acc
         step[i, i] += 1.0
@@ -152,6 +158,47 @@ def _congruence_into(T, P, tmp):
             P[j, i] = acc
 
 
+@njit(cache=True, inline="always")
+def _dynamic_product_into(step, Phi, tmp):
+    """Phi <- step Phi on the [d_omega, d_theta] block: both are diag(block, 1) (module
+    docstring), so the bias block stays the identity and the rest of the product is zeros."""
+    for i in range(N_DYNAMIC):
+        for j in range(N_DYNAMIC):
+            acc = 0.0
+            for m in range(N_DYNAMIC):
+                acc += step[i, m] * Phi[m, j]
+            tmp[i, j] = acc
+    for i in range(N_DYNAMIC):
+        for j in range(N_DYNAMIC):
+            Phi[i, j] = tmp[i, j]
+
+
+@njit(cache=True, inline="always")
+def _propagation_congruence_into(Phi, P, tmp):
+    """P <- Phi P Phi^T, written symmetric, for Phi = diag(block, 1) (module docstring); the
+    products over Phi's zeros are left out, which leaves every sum term for term as the full
+    product's (0.0 + x where only the 1 contributes). tmp: (>= 9, 9) scratch."""
+    for i in range(N_ERROR):
+        for j in range(N_ERROR):
+            if i < N_DYNAMIC:
+                acc = 0.0
+                for m in range(N_DYNAMIC):
+                    acc += Phi[i, m] * P[m, j]
+                tmp[i, j] = acc
+            else:
+                tmp[i, j] = 0.0 + P[i, j]
+    for i in range(N_ERROR):
+        for j in range(i, N_ERROR):
+            if j < N_DYNAMIC:
+                acc = 0.0
+                for m in range(N_DYNAMIC):
+                    acc += tmp[i, m] * Phi[j, m]
+            else:
+                acc = 0.0 + tmp[i, j]
+            P[i, j] = acc
+            P[j, i] = acc
+
+
 @njit(cache=True)
 def propagate_into(x, P, period_s, n_steps, inertia, inertia_inv, h_w, u_steps, sigma_tau, sigma_theta, sigma_beta,
                    A, Phi, step, tmp, rk4):
@@ -172,10 +219,7 @@ def propagate_into(x, P, period_s, n_steps, inertia, inertia_inv, h_w, u_steps, 
         for j in range(7):
             s[j] = x[j] + 0.5 * dt * k1[j]
         _step_transition_into(s, dt, inertia, inertia_inv, h_w, A, step)  # F at the step's midpoint
-        _product_into(step, Phi, tmp)  # Phi <- step Phi
-        for i in range(N_ERROR):
-            for j in range(N_ERROR):
-                Phi[i, j] = tmp[i, j]
+        _dynamic_product_into(step, Phi, tmp)  # Phi <- step Phi
         _model_derivative_into(s, inertia, inertia_inv, h_w, u_b, k2)
         for j in range(7):
             s[j] = x[j] + 0.5 * dt * k2[j]
@@ -188,7 +232,7 @@ def propagate_into(x, P, period_s, n_steps, inertia, inertia_inv, h_w, u_steps, 
         n = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6])
         for j in range(3, 7):
             x[j] /= n
-    _congruence_into(Phi, P, tmp)  # P <- Phi P Phi^T + Q
+    _propagation_congruence_into(Phi, P, tmp)  # P <- Phi P Phi^T + Q
     t2 = period_s * period_s
     for i in range(3):
         for j in range(3):
