@@ -6,7 +6,7 @@ changes, and the reference scenario is not tuned.
 Each variant is scenarios/reference/canx45_source.yaml (the source's set-up) with one candidate
 cause changed, or a few combined (:data:`VARIANTS`: name, what it changes, the change as a
 function of the scenario's data). It is written as a temporary YAML file and flown as a batch of
-``--members`` members (default 4) with the reference's seed and its dispersions (each member its
+``--members`` members (default 8; members 0-3 are docs/validation.md's four) with the reference's seed and its dispersions (each member its
 own +-1 deg magnetometer residual and its own noise: member m draws the same in every variant,
 so variants differ by their settings, not by their draws), for the scenario's first
 ``--duration`` seconds (default all 11,700 s: two orbits, both eclipses, PCO, reconfiguration
@@ -75,12 +75,31 @@ def _mag_gain_bias(d: dict) -> None:
                           "low": -2, "high": 2, "unit": "%"}]
 
 
-def _sun_residual(d: dict) -> None:
-    """An FSS calibration residual the flight software does not know: the true gap at the
-    datasheet's low end (0.9 mm; "calibrated value at the low end", reference section 4) against the
-    believed 1.0 mm, and the origin 2 px (0.7 deg) off the believed centre on every face."""
-    fine = d["spacecraft"]["sensors"]["sun_sensors"].setdefault("fine", {})
-    fine |= {"gap_mm": 0.9, "origin_offset_px": [2.0, -2.0], "believed_gap_mm": 1.0, "believed_origin_offset_px": [0.0, 0.0]}
+def _sun_truth(gap_mm: float, origin_px: tuple[float, float]):
+    def change(d: dict) -> None:
+        """An FSS calibration residual the flight software does not know: the true gap ``gap_mm``
+        against the believed 1.0 mm (the reference: 0.9-1.1 mm by datasheet, the calibrated value at
+        the low end, section 4) and the origin ``origin_px`` off the believed centre, on every face
+        (one pixel near boresight: 0.37 deg)."""
+        fine = d["spacecraft"]["sensors"]["sun_sensors"].setdefault("fine", {})
+        fine |= {"gap_mm": gap_mm, "origin_offset_px": list(origin_px), "believed_gap_mm": 1.0,
+                 "believed_origin_offset_px": [0.0, 0.0]}
+    return change
+
+
+def _mag_believed_ideal(d: dict) -> None:
+    """The flight software believes an ideal magnetometer (no misalignment, no bias) while the truth
+    keeps the preset's 0.5 deg / ~1 uT plus the +-1 deg residual: an uncalibrated sensor."""
+    mag = d["spacecraft"]["sensors"]["magnetometer"]
+    for key in ("believed_misalignment_deg", "believed_bias_ut"):
+        mag.pop(key, None)
+
+
+def _no_sun(d: dict) -> None:
+    """The source's tuning variant "ignoring the sun sensors" (reference section 8): the tool's filter
+    uses every fitted sensor, so the sun sensors are not fitted (nothing else reads them)."""
+    d["spacecraft"]["sensors"].pop("sun_sensors")
+    _estimator(d)["cascade_order"] = ["magnetometer", "gyro"]
 
 
 def _no_bias_states(d: dict) -> None:
@@ -119,11 +138,6 @@ def _large_q(factor: float):
     return change
 
 
-def _no_sun(d: dict) -> None:
-    """The source's tuning variant "ignoring the sun sensors" (reference section 8)."""
-    _estimator(d)["cascade_order"] = ["magnetometer", "gyro"]
-
-
 def _monolithic(d: dict) -> None:
     est = _estimator(d)
     est.pop("cascade_order", None)
@@ -133,6 +147,26 @@ def _monolithic(d: dict) -> None:
 def _untold_power_cycle(d: dict) -> None:
     """Bias states, but the filter is not told of the gyros' power cycles."""
     _estimator(d).pop("gyro_power_cycle_s", None)
+
+
+def _attitude_q(deg_per_frame: float):
+    def change(d: dict) -> None:
+        """The attitude random walk of Q ``deg_per_frame`` (default 0.001 deg): a [omega; q] filter
+        that lets the vector sensors pull back the attitude its biased gyros drift by."""
+        _estimator(d)["process_noise"] = {"attitude_deg": deg_per_frame}
+    return change
+
+
+def _orbit_raan(shift_deg: float):
+    def change(d: dict) -> None:
+        """CanX-2's 2024 element set as mean elements (the TLE's: epoch 2024-08-31 21:01:32 UTC,
+        a = 6956.2 km from its 14.9639 rev/day, WGS-72) with the ascending node moved by
+        ``shift_deg``: another eclipse season of the same orbit."""
+        d["environment"]["orbit"] = {"elements": {
+            "epoch_utc": "2024-08-31T21:01:32", "semi_major_axis_km": 6956.2, "eccentricity": 0.0014074,
+            "inclination_deg": 97.7736, "raan_deg": 208.3416 + shift_deg, "arg_perigee_deg": 84.6385,
+            "mean_anomaly_deg": 275.6441}}
+    return change
 
 
 def _orbit_2017(d: dict) -> None:
@@ -154,7 +188,11 @@ VARIANTS = [
     ("mag_uniform_3", "misalignment residual uniform +-3 deg per axis (3x the source's bound)",
      lambda d: _mag_residual(d, distribution="uniform", low=-3, high=3)),
     ("mag_gain_bias", "+-1 deg misalignment and +-1 uT bias, +-2 % gain residuals", _mag_gain_bias),
-    ("sun_residual", "FSS gap 0.9 mm (believed 1.0), origin 2 px off on every face", _sun_residual),
+    ("mag_believed_ideal", "magnetometer uncalibrated: the FSW believes no misalignment, no bias", _mag_believed_ideal),
+    ("sun_residual", "FSS gap 0.9 mm (believed 1.0), origin 2 px off on every face", _sun_truth(0.9, (2.0, -2.0))),
+    ("sun_gap", "FSS gap 0.9 mm (believed 1.0) only", _sun_truth(0.9, (0.0, 0.0))),
+    ("sun_origin", "FSS origin 2 px (0.74 deg) off only", _sun_truth(1.0, (2.0, -2.0))),
+    ("sun_residual_small", "FSS gap 0.97 mm (believed 1.0), origin 0.5 px off", _sun_truth(0.97, (0.5, -0.5))),
     ("ephemeris", "on-board orbit from a 3-day-old TLE, field degree 8", _ephemeris),
     ("r_sensor_noise", "R from sensor noise: mag 0.1 deg, FSS 0.11 deg, gyro 0.0064 deg/s", _tight_r),
     ("q_torque_x10", "torque process noise 0.5 mN m (10x)", _large_q(10.0)),
@@ -165,11 +203,23 @@ VARIANTS = [
     ("nobias_datasheet", "no bias states, gyro biases at the datasheet's 0.016/0.018 deg/s", _all(_no_bias_states, _datasheet_gyro)),
     ("nobias_gyro_r", "no bias states, gyro R at the bias size 0.07 deg/s", _all(_no_bias_states, _gyro_r_at_bias)),
     ("nobias_gyro_r_q10", "nobias_gyro_r + torque process noise x10", _all(_no_bias_states, _gyro_r_at_bias, _large_q(10.0))),
+    ("nobias_q_att", "no bias states, attitude process noise 0.07 deg per frame (the bias's drift)",
+     _all(_no_bias_states, _attitude_q(0.07))),
+    ("nobias_q_att_big", "no bias states, attitude process noise 0.3 deg per frame", _all(_no_bias_states, _attitude_q(0.3))),
+    ("nobias_datasheet_q_att", "nobias_datasheet + attitude process noise 0.02 deg per frame",
+     _all(_no_bias_states, _datasheet_gyro, _attitude_q(0.02))),
+    ("nobias_datasheet_q_att_big", "nobias_datasheet + attitude process noise 0.1 deg per frame",
+     _all(_no_bias_states, _datasheet_gyro, _attitude_q(0.1))),
+    ("orbit_elements", "the 2024 set as mean elements (the check of the two below)", _orbit_raan(0.0)),
+    ("orbit_raan_p45", "the 2024 set's node moved by +45 deg", _orbit_raan(45.0)),
+    ("orbit_raan_m45", "the 2024 set's node moved by -45 deg", _orbit_raan(-45.0)),
     ("orbit_2017", "CanX-2's 2017 element set (beta 67 deg, no eclipse)", _orbit_2017),
-    ("combined_cal", "mag gain/bias + FSS residual + aged ephemeris", _all(_mag_gain_bias, _sun_residual, _ephemeris)),
-    ("combined_cal_r", "combined_cal + R from sensor noise", _all(_mag_gain_bias, _sun_residual, _ephemeris, _tight_r)),
+    ("combined_small", "mag gain/bias + the small FSS residual (gap 0.97 mm, 0.5 px)",
+     _all(_mag_gain_bias, _sun_truth(0.97, (0.5, -0.5)))),
+    ("combined_cal", "mag gain/bias + FSS residual + aged ephemeris", _all(_mag_gain_bias, _sun_truth(0.9, (2.0, -2.0)), _ephemeris)),
+    ("combined_cal_r", "combined_cal + R from sensor noise", _all(_mag_gain_bias, _sun_truth(0.9, (2.0, -2.0)), _ephemeris, _tight_r)),
     ("combined_cal_3deg", "combined_cal with the misalignment residual +-3 deg",
-     _all(_mag_gain_bias, _sun_residual, _ephemeris, lambda d: _mag_residual(d, distribution="uniform", low=-3, high=3))),
+     _all(_mag_gain_bias, _sun_truth(0.9, (2.0, -2.0)), _ephemeris, lambda d: _mag_residual(d, distribution="uniform", low=-3, high=3))),
 ]
 
 
@@ -211,8 +261,8 @@ def measure(signals) -> dict:
     return {"rms_members_deg": rms.tolist(), "eclipse_rms_deg": pooled(eclipse), "sunlit_rms_deg": pooled(~eclipse),
             "eclipse_max_deg": float(np.abs(err[:, eclipse, :]).max()) if eclipse.any() else float("nan"),
             "eclipse_fraction": float(eclipse.mean()),
-            "t_s": signals.t_s[::100].tolist(), "err_deg_member0": err[0, ::100, :].tolist(),
-            "eclipse_mask": eclipse[::100].astype(int).tolist()}
+            "t_s": signals.t_s[::10].tolist(), "total_err_deg_member0": np.linalg.norm(err[0, ::10, :], axis=1).tolist(),
+            "eclipse_mask": eclipse[::10].astype(int).tolist()}
 
 
 def run(names: list[str], duration_s: float, n_members: int) -> None:
@@ -242,31 +292,44 @@ def _ranges(row: dict) -> list[tuple[float, float]]:
 
 
 def table(rows: dict) -> list[str]:
-    lines = ["| variant | what it changes | RMS per axis over the run, x / y / z [deg] (members' range) | "
-             "eclipse RMS x / y / z [deg] | sunlit RMS x / y / z [deg] | max in eclipse [deg] |", "|---|---|---|---|---|---|"]
+    """One row per variant; "in band": how many (member, axis) RMS lie within the source's 2.3 deg +-25 %
+    (SRC.CANX.DET's band), and how many lie above it."""
+    lines = ["| variant | what it changes | RMS per axis over the run, x / y / z [deg] (members' range) | in band / above "
+             "(of members x 3) | eclipse RMS x / y / z [deg] | sunlit RMS x / y / z [deg] | max in eclipse [deg] |",
+             "|---|---|---|---|---|---|---|"]
     for name, what, _ in VARIANTS:
         row = rows.get(name)
         if row is None:
-            lines.append(f"| {name} | {what} | not flown | | | |")
+            lines.append(f"| {name} | {what} | not flown | | | | |")
         elif "error" in row:
-            lines.append(f"| {name} | {what} | refused: {row['error']} | | | |")
+            lines.append(f"| {name} | {what} | refused: {row['error']} | | | | |")
         else:
             per_axis = " / ".join(f"{lo:.2f}-{hi:.2f}" for lo, hi in _ranges(row))
             ecl = " / ".join(f"{v:.2f}" for v in row["eclipse_rms_deg"])
             sun = " / ".join(f"{v:.2f}" for v in row["sunlit_rms_deg"])
-            lines.append(f"| {name} | {what} | {per_axis} | {ecl} | {sun} | {row['eclipse_max_deg']:.2f} |")
+            rms = np.array(row["rms_members_deg"])
+            inside = int(np.sum(np.abs(rms - SOURCE_DEG) <= 0.25 * SOURCE_DEG))
+            above = int(np.sum(rms > 1.25 * SOURCE_DEG))
+            lines.append(f"| {name} | {what} | {per_axis} | {inside} / {above} of {rms.size} | {ecl} | {sun} | "
+                         f"{row['eclipse_max_deg']:.2f} |")
     return lines
 
 
+#: the variants whose member-0 history the plot's lower panel shows
+HISTORIES = ("reference", "mag_gain_bias", "sun_residual", "r_sensor_noise", "combined_cal")
+
+
 def plot(rows: dict) -> None:
-    """Per-axis RMS (members' mean, range as bars) of every variant beside the source's 2.3 deg."""
+    """Top: per-axis RMS (members' mean, range as bars) of every variant beside the source's
+    2.3 deg. Bottom: member 0's total determination error against time for :data:`HISTORIES`,
+    eclipses shaded."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     flown = [(n, rows[n]) for n, _, _ in VARIANTS if n in rows and "error" not in rows[n]]
-    fig, ax = plt.subplots(figsize=(13, 5))
+    fig, (ax, hist) = plt.subplots(2, 1, figsize=(13, 9))
     for k, colour in enumerate(("C0", "C1", "C2")):
         for i, (_, row) in enumerate(flown):
             rms = np.array(row["rms_members_deg"])[:, k]
@@ -275,9 +338,21 @@ def plot(rows: dict) -> None:
     ax.axhspan(SOURCE_DEG * 0.75, SOURCE_DEG * 1.25, color="C3", alpha=0.15, label="the source: about 2.3 deg (+-25 %)")
     ax.set_xticks(range(len(flown)), [n for n, _ in flown], rotation=40, ha="right")
     ax.set_yscale("log")
-    ax.set_ylabel("determination error RMS per axis over the run [deg]")
+    ax.set_ylabel("RMS per axis over the run [deg]")
     ax.grid(alpha=0.3, which="both")
-    ax.legend()
+    ax.legend(fontsize=8)
+    ref = rows["reference"]
+    t_h = np.array(ref["t_s"]) / 3600.0
+    hist.fill_between(t_h, 0, 1, where=np.array(ref["eclipse_mask"]) > 0, color="0.85", transform=hist.get_xaxis_transform(),
+                      label="eclipse")
+    for name in HISTORIES:
+        if name in rows and "error" not in rows[name]:
+            hist.plot(np.array(rows[name]["t_s"]) / 3600.0, rows[name]["total_err_deg_member0"], lw=0.8, label=name)
+    hist.set_yscale("log")
+    hist.set_xlabel("time [h]")
+    hist.set_ylabel("member 0: total determination error [deg]")
+    hist.grid(alpha=0.3, which="both")
+    hist.legend(fontsize=8, ncol=3)
     fig.suptitle("canx45_source variants: one candidate cause at a time (members' mean, bars: their range)")
     fig.tight_layout()
     fig.savefig(PLOT, dpi=100)
@@ -301,7 +376,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="*", default=[], help="variants to fly (default: all)")
     parser.add_argument("--duration", type=float, default=11700.0)
-    parser.add_argument("--members", type=int, default=4)
+    parser.add_argument("--members", type=int, default=8, help="members 0-3 are docs/validation.md's")
     parser.add_argument("--render", action="store_true", help="only render the doc and plot from the stored rows")
     args = parser.parse_args(argv)
     if not args.render:
