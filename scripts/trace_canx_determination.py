@@ -138,6 +138,18 @@ def _large_q(factor: float):
     return change
 
 
+def _gyro_first(d: dict) -> None:
+    """The source's tuning variant "reordering the cascade" (reference section 8): the gyro first."""
+    _estimator(d)["cascade_order"] = ["gyro", "magnetometer", "sun_sensors"]
+
+
+def _eclipse_noise(d: dict) -> None:
+    """The source's tuning variant "noise switched by which sensors are on" (reference section 8): with the
+    sun sensors dark, the magnetometer's R 2 deg and the torque process noise 10x."""
+    _estimator(d)["noise_conditions"] = [{"sensors_off": ["sun_sensors"], "measurement_sigma": {"magnetometer_deg": 2.0},
+                                          "process_noise": {"torque_mn_m": 0.5}}]
+
+
 def _monolithic(d: dict) -> None:
     est = _estimator(d)
     est.pop("cascade_order", None)
@@ -199,6 +211,8 @@ VARIANTS = [
     ("q_torque_x100", "torque process noise 5 mN m (100x)", _large_q(100.0)),
     ("no_sun_sensors", "EKF ignores the sun sensors (cascade [magnetometer, gyro])", _no_sun),
     ("monolithic", "one stacked update instead of the cascade", _monolithic),
+    ("cascade_gyro_first", "cascade order [gyro, magnetometer, sun_sensors]", _gyro_first),
+    ("eclipse_noise", "with the sun sensors dark: magnetometer R 2 deg, torque Q 10x", _eclipse_noise),
     ("untold_power_cycle", "bias states, filter not told of the 3000 s power cycles", _untold_power_cycle),
     ("nobias_datasheet", "no bias states, gyro biases at the datasheet's 0.016/0.018 deg/s", _all(_no_bias_states, _datasheet_gyro)),
     ("nobias_gyro_r", "no bias states, gyro R at the bias size 0.07 deg/s", _all(_no_bias_states, _gyro_r_at_bias)),
