@@ -143,6 +143,29 @@ def test_transition_matrix_matches_the_flow_linearisation():
     assert np.abs(Phi[:6, :6] - np.eye(6)).max() > 0.05  # the test is not trivially the identity
 
 
+def test_the_propagated_covariance_is_the_full_product_of_the_block_structured_transition():
+    """P <- Phi P Phi^T + Q for a full P: the propagation's products run over Phi's non-zero
+    blocks only (adcs.fsw.ekf docstring); its result is the full 9 x 9 product's, and Phi has the
+    structure that skipping relies on (bias block the identity, F_{omega theta} = 0)."""
+    x = nominal(np.radians([2.0, -1.5, 3.0]), random_quaternion(), beta=(1e-4, -2e-4, 3e-4))
+    h_w, u_b = np.array([1.3e-3, -0.7e-3, 0.9e-3]), np.array([1e-4, -2e-4, 5e-5])
+    work = workspace()
+    _, P, A, Phi, tmp, *_ = work
+    step, rk4 = work[11], work[12]
+    P[:, :] = random_spd(N_ERROR) * 1e-4
+    P0 = P.copy()
+    sigma_tau, sigma_theta, sigma_beta = np.array([1e-5, 2e-5, 3e-5]), 1e-4, 1e-6
+    propagate_into(x, P, 1.0, 10, INERTIA, INERTIA_INV, h_w, np.tile(u_b, (10, 1)), sigma_tau, sigma_theta, sigma_beta,
+                   A, Phi, step, tmp, rk4)
+    assert np.array_equal(Phi[6:, 6:], np.eye(3)) and not Phi[:6, 6:].any() and not Phi[6:, :6].any()
+    assert not Phi[0:3, 3:6].any() and np.abs(Phi[0:3, 0:3] - np.eye(3)).max() > 1e-3
+    q = np.zeros((N_ERROR, N_ERROR))
+    q[:3, :3] = INERTIA_INV @ np.diag(sigma_tau**2) @ INERTIA_INV.T
+    q[3:6, 3:6], q[6:, 6:] = sigma_theta**2 * np.eye(3), sigma_beta**2 * np.eye(3)
+    np.testing.assert_allclose(P, Phi @ P0 @ Phi.T + q, rtol=1e-13, atol=1e-20)
+    assert np.array_equal(P, P.T)
+
+
 def test_torque_free_model_conserves_inertial_angular_momentum():
     """Without torque, C_bi^T (I omega + h_w) is constant along the filter's model flow."""
     x = nominal(np.radians([5.0, -3.0, 4.0]), random_quaternion())

@@ -33,9 +33,10 @@ Phi = product over the RK4 steps h of (1 + F h + (F h)^2 / 2) with F at each ste
 series' error per step is (F h)^3 / 6), P <- Phi P Phi^T + Q,
 Q = diag(T^2 I^-1 diag(sigma_tau^2) I^-T, sigma_theta^2 1, sigma_beta^2 1).
 F's bias rows and columns are zero, so every step's transition and Phi are diag(block, 1) with a
-6 x 6 block on [d_omega, d_theta]: the products run over that block only. Each sum then has the
-full 9 x 9 product's non-zero terms in the same order (a product with an exact zero adds +0.0,
-which changes no sum), so the result is the full product's bit for bit, at a third of the work.
+6 x 6 block on [d_omega, d_theta], itself lower block triangular in 3 x 3 blocks (F_{omega theta}
+= 0): the products run over the non-zero blocks only. Each sum then has the full 9 x 9 product's
+non-zero terms in the same order (a product with an exact zero adds +0.0, which changes no sum),
+so the result is the full product's bit for bit, at a fraction of the work.
 
 Measurement blocks (3 rows each, residual r = z - h(x_est), H = dh/d(dx)):
     gyro          z = omega_meas,            h = omega + beta,        H = [1, 0, 1]
@@ -128,7 +129,7 @@ def _step_transition_into(x, dt, inertia, inertia_inv, h_w, A, step):
     for i in range(N_DYNAMIC):  # the bias block of step is the identity (block structure, module docstring)
         for j in range(N_DYNAMIC):
             acc = 0.0
-            for m in range(N_DYNAMIC):
+            for m in range(3 * (j // 3), 3 * (i // 3 + 1)):  # A is lower block triangular
                 acc += A[i, m] * A[m, j]
             step[i, j] = A[i, j] + 0.5 * acc
         step[i, i] += 1.0
@@ -160,12 +161,12 @@ def _congruence_into(T, P, tmp):
 
 @njit(cache=True, inline="always")
 def _dynamic_product_into(step, Phi, tmp):
-    """Phi <- step Phi on the [d_omega, d_theta] block: both are diag(block, 1) (module
-    docstring), so the bias block stays the identity and the rest of the product is zeros."""
+    """Phi <- step Phi on the [d_omega, d_theta] block: both are diag(block, 1) with a lower block
+    triangular block (module docstring), so the bias block stays the identity and the rest is zeros."""
     for i in range(N_DYNAMIC):
         for j in range(N_DYNAMIC):
             acc = 0.0
-            for m in range(N_DYNAMIC):
+            for m in range(3 * (j // 3), 3 * (i // 3 + 1)):  # both lower block triangular
                 acc += step[i, m] * Phi[m, j]
             tmp[i, j] = acc
     for i in range(N_DYNAMIC):
@@ -182,7 +183,7 @@ def _propagation_congruence_into(Phi, P, tmp):
         for j in range(N_ERROR):
             if i < N_DYNAMIC:
                 acc = 0.0
-                for m in range(N_DYNAMIC):
+                for m in range(3 * (i // 3 + 1)):  # Phi's block is lower block triangular
                     acc += Phi[i, m] * P[m, j]
                 tmp[i, j] = acc
             else:
@@ -191,7 +192,7 @@ def _propagation_congruence_into(Phi, P, tmp):
         for j in range(i, N_ERROR):
             if j < N_DYNAMIC:
                 acc = 0.0
-                for m in range(N_DYNAMIC):
+                for m in range(3 * (j // 3 + 1)):
                     acc += tmp[i, m] * Phi[j, m]
             else:
                 acc = 0.0 + tmp[i, j]
