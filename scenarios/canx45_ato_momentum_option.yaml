@@ -140,4 +140,4 @@ simulation:
 
 requirements:
   - file: ../requirements/canx45.yaml
-    ids: [AC.07, AC.16, AC.17]
+    ids: [AC.07, AC.16.G, AC.17]

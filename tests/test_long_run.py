@@ -221,7 +221,7 @@ def test_a_streamed_run_with_an_unsupported_requirement_or_no_out_is_bad_input(t
 def test_the_cli_streams_a_run_and_verifies_it(tmp_path):
     import json
 
-    data = _brite_data(duration_s=2400.0, stream={"segment_s": 1000})
+    data = _brite_data(duration_s=5700.0, stream={"segment_s": 2000})  # through the first observation (4743-5643 s)
     data["requirements"][0]["ids"] = ["AC.10", "AC.12", "DET-BRITE"]
     out = tmp_path / "out"
     assert main([str(_write(tmp_path, data)), "--out", str(out)]) in (0, 1)
