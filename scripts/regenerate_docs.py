@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import re
 import subprocess
 import sys
 import tempfile
@@ -99,7 +100,7 @@ def tables(markdown: str) -> dict[tuple[str, str], str]:
         if not line.startswith("|"):
             columns = None
             continue
-        row = [c.strip() for c in line.strip().strip("|").split("|")]
+        row = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]  # a "\|" is inside a cell
         if columns is None:
             columns = row if row[0] in ("requirement", "figure") else []
         elif columns and not set(row[0]) <= {"-"}:
