@@ -12,7 +12,6 @@ reported as ``error`` with its seed and the others keep their verdicts.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -24,7 +23,7 @@ from adcs.fly.run import run_scenario
 from adcs.scenario.budget import estimate_run_bytes
 from adcs.scenario.dispersions import Parameter, member_values, parameters, path_text, with_values
 from adcs.scenario.schema import Scenario
-from verify.evaluate import criterion_of, evaluate
+from verify.evaluate import criterion_of, evaluate, make_verdict
 from verify.statistics import clopper_pearson
 from verify.verdicts import ERROR, BatchVerdict, Verdict
 
@@ -190,10 +189,7 @@ def crashed(plan, draws, member: int, seed: int, exc: Exception) -> ChunkResult:
 
     note = (f"the flight of member {member} raised {type(exc).__name__}: {exc} (run seed {seed}, "
             f"noise key {int(member_keys(seed, [member])[0]):#018x}; rerun it alone with --member {member})")
-    verdicts = [[Verdict(id=sel.requirement.id, text=sel.requirement.text, verdict=ERROR, value=None,
-                         limit=getattr(sel.requirement.limit, "value", math.nan), unit=sel.requirement.limit.unit, margin=None,
-                         comparison=sel.requirement.comparison_words(), signal=sel.requirement.signal, note=note, member=member,
-                         metric=sel.requirement.metric.type)] for sel in plan.selected]
+    verdicts = [[make_verdict(sel.requirement, member, ERROR, note=note)] for sel in plan.selected]
     try:
         values = [{} if draws is None else draws.values(member)]
     except Exception:  # noqa: BLE001
