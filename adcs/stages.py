@@ -12,6 +12,7 @@ below the scenario schema and the kernel, which read it.
 
 from __future__ import annotations
 
+import functools
 from typing import Any, Callable, NamedTuple
 
 from adcs.actuators.magnetorquer import MAGNETORQUER_CHANNELS, MagnetorquerRecord
@@ -32,27 +33,76 @@ from adcs.fsw.measurement import (
     SunVectorRecord,
 )
 from adcs.fsw.modes import MODE_CHANNELS, ModeRecord
-from adcs.sensors.gyro import GYRO_CHANNELS, GyroRecord
-from adcs.sensors.magnetometer import MAGNETOMETER_CHANNELS, MagnetometerRecord
-from adcs.sensors.star_tracker import STAR_TRACKER_CHANNELS, StarTrackerRecord
-from adcs.sensors.sun_sensors import SUN_SENSOR_CHANNELS, SunSensorRecord
+from adcs.sensors.gyro import GYRO_CHANNELS, GyroParams, GyroRecord, gyro_from_config, gyro_measure_into
+from adcs.sensors.magnetometer import (
+    MAGNETOMETER_CHANNELS,
+    MagnetometerParams,
+    MagnetometerRecord,
+    magnetometer_from_config,
+    magnetometer_measure_into,
+)
+from adcs.sensors.star_tracker import (
+    STAR_TRACKER_CHANNELS,
+    StarTrackerParams,
+    StarTrackerRecord,
+    star_tracker_from_config,
+    star_tracker_measure_into,
+)
+from adcs.sensors.sun_sensors import (
+    SUN_SENSOR_CHANNELS,
+    SunSensorParams,
+    SunSensorRecord,
+    sun_sensors_from_config,
+    sun_sensors_measure_into,
+)
+
+
+class SensorModel(NamedTuple):
+    """What the frame loop needs of a sensor besides its record: its parameter tuple (the
+    FlightInputs field named as its stage), built by ``from_config(section, n_members)`` from
+    the scenario's ``spacecraft.sensors.<stage>`` (None when not fitted: ``enabled`` all zero),
+    and ``measure(params, b, k, j, *senses, record)``, a numba kernel the frame loop calls at
+    frame k (record row j) for each member b whose ``params.enabled[b]`` is non-zero, with the
+    true quantities ``senses`` names (adcs.fly.kernel_source.SENSES: what a sensor may sense)."""
+
+    params: type
+    from_config: Callable[[Any, int], Any]
+    measure: Callable
+    senses: tuple[str, ...]
 
 
 class Stage(NamedTuple):
     """One row of the table. An optional stage says when a scenario configures its model
     (``configured(scenario)``, adcs.scenario.schema.Scenario) and when built inputs fit it
-    (``fitted(inputs)``, adcs.fly.simulation.FlightInputs); a sensor names its row of the
-    estimator's view of the sensors (an adcs.fsw.ekf sensor code)."""
+    (``fitted(inputs)``, adcs.fly.simulation.FlightInputs); a sensor (:func:`sensor_stage`)
+    carries its model and, if the filter reads it, its row of the estimator's view of the
+    sensors (an adcs.fsw.ekf sensor code)."""
 
     record: type
     channels: tuple[ChannelSpec, ...]
     configured: Callable[[Any], bool] | None = None  # None: always recorded
     fitted: Callable[[Any], bool] | None = None
     ekf_row: int | None = None
+    sensor: SensorModel | None = None
 
     @property
     def optional(self) -> bool:
         return self.configured is not None
+
+
+def sensor_stage(name: str, record: type, channels: tuple[ChannelSpec, ...], model: SensorModel,
+                 ekf_row: int | None = None) -> Stage:
+    """The row of sensor ``name``: configured by ``spacecraft.sensors.<name>``, fitted when any
+    member's ``inputs.<name>.enabled`` is non-zero."""
+    return Stage(record, channels, configured=lambda s: getattr(s.spacecraft.sensors, name) is not None,
+                 fitted=lambda inputs: bool(getattr(inputs, name).enabled.any()), ekf_row=ekf_row, sensor=model)
+
+
+def processing_stage(sensor: str, record: type, channels: tuple[ChannelSpec, ...]) -> Stage:
+    """The row of the flight software's processing of sensor ``sensor``'s raw outputs
+    (adcs.fsw.measurement): recorded when, and only when, that sensor is."""
+    return Stage(record, channels, configured=lambda s: getattr(s.spacecraft.sensors, sensor) is not None,
+                 fitted=lambda inputs: bool(getattr(inputs, sensor).enabled.any()))
 
 
 #: the frame loop's stages in kernel order (adcs.fly.simulation)
@@ -65,24 +115,21 @@ STAGES = {
     "loads": Stage(LoadsRecord, LOADS_CHANNELS),
     "environment": Stage(EnvironmentRecord, ENVIRONMENT_CHANNELS, configured=lambda s: s.environment is not None,
                          fitted=lambda inputs: bool(inputs.environment.on)),
-    "gyro": Stage(GyroRecord, GYRO_CHANNELS, configured=lambda s: s.spacecraft.sensors.gyro is not None,
-                  fitted=lambda inputs: bool(inputs.gyro.enabled.any()), ekf_row=SENSOR_GYRO),
-    "magnetometer": Stage(MagnetometerRecord, MAGNETOMETER_CHANNELS,
-                          configured=lambda s: s.spacecraft.sensors.magnetometer is not None,
-                          fitted=lambda inputs: bool(inputs.magnetometer.enabled.any()), ekf_row=SENSOR_MAGNETOMETER),
-    "star_tracker": Stage(StarTrackerRecord, STAR_TRACKER_CHANNELS,
-                          configured=lambda s: s.spacecraft.sensors.star_tracker is not None,
-                          fitted=lambda inputs: bool(inputs.star_tracker.enabled.any()), ekf_row=SENSOR_STAR_TRACKER),
-    "sun_sensors": Stage(SunSensorRecord, SUN_SENSOR_CHANNELS, configured=lambda s: s.spacecraft.sensors.sun_sensors is not None,
-                         fitted=lambda inputs: bool(inputs.sun_sensors.enabled), ekf_row=SENSOR_SUN),
+    "gyro": sensor_stage("gyro", GyroRecord, GYRO_CHANNELS, SensorModel(
+        GyroParams, gyro_from_config, gyro_measure_into, ("t_k", "key", "omega_b", "omega_dot_b")), ekf_row=SENSOR_GYRO),
+    "magnetometer": sensor_stage("magnetometer", MagnetometerRecord, MAGNETOMETER_CHANNELS, SensorModel(
+        MagnetometerParams, magnetometer_from_config, magnetometer_measure_into, ("t_k", "key", "q_bi", "b_i")),
+        ekf_row=SENSOR_MAGNETOMETER),
+    "star_tracker": sensor_stage("star_tracker", StarTrackerRecord, STAR_TRACKER_CHANNELS, SensorModel(
+        StarTrackerParams, star_tracker_from_config, star_tracker_measure_into, ("key", "q_bi", "r_i", "sun_i")),
+        ekf_row=SENSOR_STAR_TRACKER),
+    "sun_sensors": sensor_stage("sun_sensors", SunSensorRecord, SUN_SENSOR_CHANNELS, SensorModel(
+        SunSensorParams, sun_sensors_from_config, sun_sensors_measure_into,
+        ("key", "q_bi", "sun_i", "sun_distance", "sunlit_fraction", "albedo_u_i", "albedo_e")), ekf_row=SENSOR_SUN),
     # the flight software's processing of the raw outputs (adcs.fsw.measurement), recorded with its sensor
-    "gyro_rate": Stage(GyroRateRecord, GYRO_RATE_CHANNELS, configured=lambda s: s.spacecraft.sensors.gyro is not None,
-                       fitted=lambda inputs: bool(inputs.gyro.enabled.any())),
-    "magnetic_field": Stage(MagneticFieldRecord, MAGNETIC_FIELD_CHANNELS,
-                            configured=lambda s: s.spacecraft.sensors.magnetometer is not None,
-                            fitted=lambda inputs: bool(inputs.magnetometer.enabled.any())),
-    "sun_vector": Stage(SunVectorRecord, SUN_VECTOR_CHANNELS, configured=lambda s: s.spacecraft.sensors.sun_sensors is not None,
-                        fitted=lambda inputs: bool(inputs.sun_sensors.enabled)),
+    "gyro_rate": processing_stage("gyro", GyroRateRecord, GYRO_RATE_CHANNELS),
+    "magnetic_field": processing_stage("magnetometer", MagneticFieldRecord, MAGNETIC_FIELD_CHANNELS),
+    "sun_vector": processing_stage("sun_sensors", SunVectorRecord, SUN_VECTOR_CHANNELS),
     "magnetorquers": Stage(MagnetorquerRecord, MAGNETORQUER_CHANNELS, configured=lambda s: s.spacecraft.magnetorquers is not None,
                            fitted=lambda inputs: bool(inputs.magnetorquers.enabled)),
     "modes": Stage(ModeRecord, MODE_CHANNELS),
@@ -91,8 +138,27 @@ STAGES = {
 #: stages that record only when their model is there (an orbit, a sensor or actuator fitted)
 OPTIONAL_STAGES = tuple(name for name, stage in STAGES.items() if stage.optional)
 
-#: the stages' records, (N, T, ...) arrays each, a field per row of :data:`STAGES` in its order
-FlightRecord = NamedTuple("FlightRecord", [(name, stage.record) for name, stage in STAGES.items()])
+Table = dict[str, Stage]  # a stage table: STAGES, or STAGES with rows added (a sensor under test)
+
+
+def record_type(stages: Table) -> type:
+    """The record tuple of a table: (N, T, ...) arrays per stage, a field per row in its order.
+    One class per table (numba compiles a kernel per tuple class)."""
+    return _record_type(tuple(stages.items()))
+
+
+@functools.lru_cache(maxsize=None)
+def _record_type(rows: tuple[tuple[str, Stage], ...]) -> type:
+    return NamedTuple("FlightRecord", [(name, stage.record) for name, stage in rows])
+
+
+#: the records of :data:`STAGES`
+FlightRecord = record_type(STAGES)
+
+
+def sensor_stages(stages: Table = STAGES) -> dict[str, Stage]:
+    """The table's sensor rows (:func:`sensor_stage`), in kernel order."""
+    return {name: stage for name, stage in stages.items() if stage.sensor is not None}
 
 
 def configured_stages(scenario) -> set[str]:
@@ -100,22 +166,22 @@ def configured_stages(scenario) -> set[str]:
     return {name for name, stage in STAGES.items() if stage.optional and stage.configured(scenario)}
 
 
-def fitted_stages(inputs) -> set[str]:
+def fitted_stages(inputs, stages: Table = STAGES) -> set[str]:
     """The optional stages built inputs fit (adcs.fly.simulation.FlightInputs)."""
-    return {name for name, stage in STAGES.items() if stage.optional and stage.fitted(inputs)}
+    return {name for name, stage in stages.items() if stage.optional and stage.fitted(inputs)}
 
 
-def recorded_stages(optional_present: set[str]) -> set[str]:
+def recorded_stages(optional_present: set[str], stages: Table = STAGES) -> set[str]:
     """Every stage but the optional ones not present; the others are allocated with no samples."""
-    return {name for name, stage in STAGES.items() if not stage.optional or name in optional_present}
+    return {name for name, stage in stages.items() if not stage.optional or name in optional_present}
 
 
-def allocate_record(n_members: int, n_samples: int, n_wheels: int, active: set[str]) -> FlightRecord:
-    """Zeroed record arrays of ``n_samples`` frame samples for a batch; stages not in ``active``
-    get arrays with no samples."""
-    return FlightRecord(**{
+def allocate_record(n_members: int, n_samples: int, n_wheels: int, active: set[str], stages: Table = STAGES):
+    """Zeroed record arrays (:func:`record_type`) of ``n_samples`` frame samples for a batch;
+    stages not in ``active`` get arrays with no samples."""
+    return record_type(stages)(**{
         name: allocate(stage.record, stage.channels, n_members, n_samples if name in active else 0, n_wheels)
-        for name, stage in STAGES.items()
+        for name, stage in stages.items()
     })
 
 

@@ -97,9 +97,9 @@ def test_record_and_environment_arrays_are_segment_sized(tmp_path, monkeypatch):
     sizes = []
     allocate = adcs.fly.simulation.allocate_record
 
-    def spy(n_members, n_samples, n_wheels, active):
+    def spy(n_members, n_samples, *rest):
         sizes.append(n_samples)
-        return allocate(n_members, n_samples, n_wheels, active)
+        return allocate(n_members, n_samples, *rest)
 
     monkeypatch.setattr(adcs.fly.simulation, "allocate_record", spy)
     scenario = _brite(1000.0, 200.0)

@@ -3,10 +3,38 @@ tuple, the recorded stages, the kernel's record arguments and the EKF's measurem
 follow it."""
 
 import inspect
+from pathlib import Path
 
-from adcs.fly.simulation import FlightInputs, fly_member_kernel, fly_members_kernel, kernel_arguments
+import numpy as np
+import pytest
+import yaml
+from scipy.spatial.transform import Rotation
+
+from adcs.fly.build import build
+from adcs.fly.kernel_source import kernel_text
+from adcs.fly.run import stage_channels
+from adcs.fly.simulation import (
+    FlightInputs,
+    FrameLoop,
+    fly,
+    fly_member_kernel,
+    fly_members_kernel,
+    inputs_type,
+    kernel_arguments,
+)
 from adcs.fsw.ekf import SENSOR_NAMES
-from adcs.stages import OPTIONAL_STAGES, STAGES, FlightRecord, recorded_stages
+from adcs.scenario.schema import Scenario
+from adcs.stages import OPTIONAL_STAGES, STAGES, FlightRecord, SensorModel, recorded_stages, sensor_stage
+from tests.toy_sensor import (
+    HORIZON_SENSOR_CHANNELS,
+    HorizonSensorConfig,
+    HorizonSensorParams,
+    HorizonSensorRecord,
+    horizon_sensor_from_config,
+    horizon_sensor_measure_into,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_the_record_tuple_and_the_recorded_stages_follow_the_table():
@@ -35,3 +63,49 @@ def test_kernel_arguments_bind_each_tuple_to_its_own_name():
 def test_each_sensor_stage_names_its_ekf_measurement_row():
     rows = {name: stage.ekf_row for name, stage in STAGES.items() if stage.ekf_row is not None}
     assert rows == {name: SENSOR_NAMES.index(name) for name in SENSOR_NAMES}
+
+
+# --- a sensor added by its module and one table row (docs/design.md, "what adding a sensor takes")
+
+TOY_ROW = sensor_stage("horizon_sensor", HorizonSensorRecord, HORIZON_SENSOR_CHANNELS, SensorModel(
+    HorizonSensorParams, horizon_sensor_from_config, horizon_sensor_measure_into, ("key", "q_bi", "r_i")))
+TOY_TABLE = {**STAGES, "horizon_sensor": TOY_ROW}
+
+
+@pytest.fixture(scope="module")
+def toy_flight():
+    """The ATO scenario's first 300 s flown by the bundled table's loop and by the toy table's
+    (the horizon sensor fitted, with noise), from the same built inputs."""
+    data = yaml.safe_load((ROOT / "scenarios" / "canx45_ato.yaml").read_text())
+    data["simulation"]["duration_s"] = 300.0
+    data["requirements"] = []
+    built = build(Scenario.model_validate(data), ROOT / "scenarios")
+    loop = FrameLoop(TOY_TABLE)
+    n = built.inputs.n_members
+    toy_inputs = loop.inputs(**built.inputs._asdict(),
+                             horizon_sensor=horizon_sensor_from_config(HorizonSensorConfig(noise_std=1e-3), n))
+    return built, fly(built.inputs), toy_inputs, fly(toy_inputs)
+
+
+def test_a_toy_sensor_added_by_one_table_row_flies_and_is_recorded(toy_flight):
+    built, bundled, toy_inputs, toy = toy_flight
+    assert "horizon_sensor" in toy_inputs.active_stages() and toy.horizon_sensor.hs_valid.all()
+    q_bi = toy.truth.q_bi[0]
+    r_i = built.inputs.environment.r_i_m[: q_bi.shape[0]]
+    nadir_b = -Rotation.from_quat(q_bi).inv().apply(r_i / np.linalg.norm(r_i, axis=1, keepdims=True))  # C_bi = R^T
+    noise = toy.horizon_sensor.nadir_b_meas[0] - nadir_b
+    assert abs(noise.std() / 1e-3 - 1.0) < 0.1 and abs(noise.mean()) < 2e-4  # 903 draws of sigma 1e-3
+    assert "nadir_b_meas" in stage_channels(toy, TOY_TABLE)
+    for name in STAGES:  # a sensor the flight software does not read changes nothing else, bit for bit
+        for ours, theirs in zip(getattr(toy, name), getattr(bundled, name)):
+            np.testing.assert_array_equal(ours, theirs, err_msg=name)
+
+
+def test_the_kernel_text_writes_one_measure_call_per_sensor_row_and_refuses_an_unknown_sense():
+    text = kernel_text(TOY_TABLE, inputs_type(TOY_TABLE)._fields)
+    assert text.count("horizon_sensor_measure_into(horizon_sensor, b, k, j, key, x[3:7], env.r_i_m[j], horizon_sensor_rec)") == 1
+    assert "from tests.toy_sensor import horizon_sensor_measure_into" in text
+    assert not [line for line in text.splitlines() if line.strip().startswith("#@")]  # every marker filled
+    blind = TOY_ROW._replace(sensor=TOY_ROW.sensor._replace(senses=("key", "q_bi_est")))
+    with pytest.raises(ValueError, match="q_bi_est"):
+        kernel_text({**STAGES, "horizon_sensor": blind}, ())

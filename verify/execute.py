@@ -13,8 +13,8 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from adcs.core.jit_cache import kernel_is_cached
 from adcs.fly.run import run_scenario
+from adcs.fly.simulation import FRAME_LOOP
 from verify import result_cache, streamed
 from verify.evaluate import evaluate_batch
 from verify.output import write_bytes, write_with
@@ -30,7 +30,7 @@ def execute(plans: list[Plan], out: Path | None, report: Path | None, log, engin
     requirements on every member, write artefacts; returns the runs' records."""
     runs = []
     cache_root = result_cache.cache_root() if use_cache else None
-    compile_note = not kernel_is_cached("fly.simulation", "fly_members_kernel")
+    compile_note = not FRAME_LOOP.is_cached()
     for plan, dir_name in zip(plans, run_dir_names(plans)):
         sim = plan.scenario.simulation
         if sim.stream is not None:  # a long run, streamed to OUT/<run>/stream/ and evaluated from there

@@ -104,14 +104,12 @@ def prune_fingerprints(base: Path, keep: Path, *, now: float | None = None) -> l
     return removed
 
 
-def kernel_is_cached(module: str, function: str) -> bool:
-    """Whether numba has an on-disk index for ``function`` of the package's module ``module``
-    (e.g. 'fly.simulation', 'fly_members'), in the subdirectory numba files this checkout's
-    sources under."""
+def kernel_is_cached(source: Path, function: str) -> bool:
+    """Whether numba has an on-disk index for ``function`` of the module file ``source`` (e.g.
+    the frame loop's, adcs.fly.simulation.FrameLoop.is_cached), in the subdirectory numba files
+    that file's kernels under."""
     import numba.core.config as numba_config
     from numba.core.caching import _CacheLocator
 
-    source = PACKAGE_ROOT.joinpath(*module.split(".")).with_suffix(".py")
     root = Path(numba_config.CACHE_DIR) / _CacheLocator.get_suitable_cache_subpath(str(source))
-    stem = source.stem
-    return root.is_dir() and any(root.glob(f"{stem}.{function}-*.nbi"))
+    return root.is_dir() and any(root.glob(f"{source.stem}.{function}-*.nbi"))

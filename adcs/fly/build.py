@@ -55,10 +55,8 @@ from adcs.fsw.modes import modes_from_config
 from adcs.fsw.momentum import momentum_law_from_config
 from adcs.fsw.thrust_guidance import add_firings
 from adcs.scenario.schema import Scenario
-from adcs.sensors.gyro import gyro_from_config
-from adcs.sensors.magnetometer import magnetometer_from_config
-from adcs.sensors.star_tracker import star_tracker_from_config
-from adcs.sensors.sun_sensors import FACE_SENSOR_AXES_B, albedo_from_config, sun_sensors_from_config
+from adcs.sensors.sun_sensors import FACE_SENSOR_AXES_B, albedo_from_config
+from adcs.stages import sensor_stages
 
 
 @dataclass(frozen=True)
@@ -220,10 +218,6 @@ def _member_inputs(scenario: Scenario, ctx: _Shared, scenario_dir: Path, keys: n
         external=external,
         environment=env,
         disturbances=ctx.disturbances,
-        gyro=gyro_from_config(sensors.gyro, n),
-        magnetometer=magnetometer_from_config(sensors.magnetometer, n),
-        star_tracker=star_tracker_from_config(sensors.star_tracker, n),
-        sun_sensors=sun_sensors_from_config(sensors.sun_sensors, n),
         albedo=ctx.albedo,
         magnetorquers=magnetorquers_from_config(craft.magnetorquers, n),
         momentum_law=momentum_law_from_config(fsw.magnetorquer_law, one, ctx.bias_momentum_b, n, fsw.detumble_gain_a_m2_s_per_t),
@@ -232,6 +226,7 @@ def _member_inputs(scenario: Scenario, ctx: _Shared, scenario_dir: Path, keys: n
         magnetometer_calibration=magnetometer_calibration_from_config(ctx.sensors.magnetometer, n),
         sun_calibration=sun_calibration_from_config(ctx.sensors.sun_sensors, FACE_SENSOR_AXES_B, n),
         ephemeris=ctx.ephemeris,
+        **{name: stage.sensor.from_config(getattr(sensors, name), n) for name, stage in sensor_stages().items()},
     )
     return inputs, guidance, design
 

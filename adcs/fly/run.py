@@ -18,7 +18,7 @@ from adcs.fsw.modes import MODE_ACTIVE, MODE_NAMES
 from adcs.fsw.thrust_guidance import thrust_in_force
 from adcs.scenario.calibration_files import validate_with_calibrations
 from adcs.scenario.schema import Scenario
-from adcs.stages import STAGES, FlightRecord, allocate_record
+from adcs.stages import STAGES, FlightRecord, Table, allocate_record
 
 #: rows of EnvironmentRecord.disturbance_torque_b (adcs.environment.disturbances)
 DISTURBANCE_NAMES = ("gravity_gradient", "aero", "srp", "magnetic")
@@ -35,12 +35,12 @@ def file_sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def stage_channels(record: FlightRecord) -> dict[str, Channel]:
+def stage_channels(record: FlightRecord, stages: Table = STAGES) -> dict[str, Channel]:
     """Every active stage's recorded arrays as named channels, with the metadata of their specs
     (adcs.core.channels); inactive stages (no orbit, sensors not fitted) recorded no samples. The
-    environment's disturbance rows become one channel per torque."""
+    environment's disturbance rows become one channel per torque. ``stages``: the record's table."""
     channels = {}
-    for name, stage in STAGES.items():
+    for name, stage in stages.items():
         arrays = getattr(record, name)
         if arrays[0].shape[1] == 0:
             continue

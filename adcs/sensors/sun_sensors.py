@@ -200,7 +200,7 @@ PRESETS = catalogue_of(Preset(
 class SunSensorParams(NamedTuple):
     """Kernel parameters, SI; per-member arrays have the batch axis N first."""
 
-    enabled: bool
+    enabled: np.ndarray  # (N,) 1.0 where fitted (the frame loop measures only those members)
     normals_b: np.ndarray  # (N, 6, 3) CSS unit normals
     c_sb: np.ndarray  # (N, 6, 3, 3) FSS mountings, rows x_s, y_s, z_s (boresight)
     gap_m: np.ndarray  # (N, 6) pinhole gap h
@@ -228,12 +228,12 @@ def uncalibrated(cfg: SunSensorsConfig | None) -> dict[str, str]:
 
 
 def sun_sensors_from_config(cfg: SunSensorsConfig | None, n_members: int) -> SunSensorParams:
-    """Batched parameters; ``cfg`` None: no sun sensors (enabled False, arrays of the default's shapes)."""
+    """Batched parameters; ``cfg`` None: no sun sensors (enabled zero, arrays of the default's shapes)."""
     c = cfg if cfg is not None else SunSensorsConfig()
     fine, coarse = c.fine, c.coarse
     ones = np.ones(N_FACES)
     return SunSensorParams(
-        enabled=cfg is not None,
+        enabled=np.full(n_members, float(cfg is not None)),
         normals_b=batched(FACE_SENSOR_AXES_B[:, 2, :], n_members),
         c_sb=batched(FACE_SENSOR_AXES_B, n_members),
         gap_m=batched(fine.gap_mm * 1e-3 * ones, n_members),
@@ -325,7 +325,7 @@ def sun_sensors_measure_into(params, b, k, row, key, q_bi, sun_i, sun_distance_m
     sun (sun_i zero or sun_distance_m 0, as adcs.environment.stage gives for free space) or when
     not enabled it writes nothing.
     """
-    if not params.enabled:
+    if params.enabled[b] == 0.0:
         return
     e1, e2, e3, eta = q_bi[0], q_bi[1], q_bi[2], q_bi[3]  # C_bi = C(q_bi), adcs.core.attitude
     d = eta * eta - (e1 * e1 + e2 * e2 + e3 * e3)

@@ -91,14 +91,14 @@ def test_config_defaults_and_assumptions_are_stated():
 
 def test_params_shapes_and_disabled():
     p = ss.sun_sensors_from_config(ss.SunSensorsConfig(preset="gnb_sun_sensors"), 3)
-    assert p.enabled and p.normals_b.shape == (3, 6, 3) and p.c_sb.shape == (3, 6, 3, 3)
+    assert p.enabled.all() and p.normals_b.shape == (3, 6, 3) and p.c_sb.shape == (3, 6, 3, 3)
     assert p.gap_m.shape == p.pixel_pitch_m.shape == p.css_gain.shape == (3, 6) and p.origin_m.shape == (3, 6, 2)
     np.testing.assert_allclose(p.c_sb[1] @ np.swapaxes(p.c_sb[1], -1, -2), np.broadcast_to(np.eye(3), (6, 3, 3)),
                                atol=1e-15)
     np.testing.assert_allclose(np.linalg.det(p.c_sb[0]), 1.0)
     np.testing.assert_array_equal(p.c_sb[2, :, 2, :], p.normals_b[2])
     off = ss.sun_sensors_from_config(None, 2), sun_calibration_from_config(None, ss.FACE_SENSOR_AXES_B, 2)
-    assert not off[0].enabled and off[0].c_sb.shape == (2, 6, 3, 3) and not off[1].enabled
+    assert not off[0].enabled.any() and off[0].c_sb.shape == (2, 6, 3, 3) and not off[1].enabled
     rec = _measure(off, IDENTITY, [1.0, 0.0, 0.0])
     assert all(not np.any(getattr(rec, f)) for f in rec._fields)  # writes nothing
     free = _record(1)  # free space: the environment arrays are zeros
