@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numba.core.config as numba_config
 import pytest
+from numba.core.caching import _CacheLocator
 
 from adcs.core.jit_cache import (
     IN_USE_S,
@@ -48,13 +49,23 @@ def cache_files(cache_root: Path) -> list[Path]:
 
 
 def warm_copy_of_the_suites_cache(cache_root: Path) -> int:
-    """Fill ``cache_root`` (an XDG_CACHE_HOME) with a copy of this process's kernel cache after a
-    CLI run of SCENARIOS on it (which compiles only if nothing in the suite has yet); the number
-    of files copied. numba keys an entry by its source file's path and stamp, the same here."""
+    """Fill ``cache_root`` (an XDG_CACHE_HOME) with a copy of this process's kernel cache
+    (:func:`copy_the_suites_kernel_cache`); the number of files copied."""
+    copy_the_suites_kernel_cache(cache_root / "adcs-verify" / "numba" / source_fingerprint())
+    return len(cache_files(cache_root))
+
+
+def copy_the_suites_kernel_cache(fingerprint_dir: Path) -> None:
+    """Copy this process's kernel cache, after a CLI run of SCENARIOS on it (which compiles only
+    if nothing in the suite has yet), to ``fingerprint_dir``. numba files a kernel under a folder
+    named by the hash of its source file's folder, and the frame-loop kernel's source is written
+    into the cache itself (adcs.fly.kernel_source): the copy's folder is renamed for its new place."""
     done = subprocess.run([sys.executable, "-m", "verify.cli", *SCENARIOS], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
-    shutil.copytree(numba_config.CACHE_DIR, cache_root / "adcs-verify" / "numba" / source_fingerprint())
-    return len(cache_files(cache_root))
+    shutil.copytree(numba_config.CACHE_DIR, fingerprint_dir)
+    old, new = (_CacheLocator.get_suitable_cache_subpath(str(Path(root) / "frame_loop" / "kernel.py"))
+                for root in (numba_config.CACHE_DIR, fingerprint_dir))
+    (fingerprint_dir / old).rename(fingerprint_dir / new)
 
 
 @pytest.mark.slow
@@ -125,11 +136,15 @@ def fly_copy(copy: Path, cache_env: dict) -> float:
 def test_an_edit_to_an_inlined_module_reaches_the_next_flight_with_the_cache_pinned(tmp_path):
     """tau_gg = 3 mu / r^3 o_b x (I o_b): doubling its factor 3 -> 6 in a copy of the package
     doubles the recorded torque in the next fresh process on the same pinned cache directory
-    (the kernel in adcs/fly/simulation.py inlines it; numba alone would load the old kernel).
-    The unpinned root (XDG_CACHE_HOME) is keyed the same way: the test below."""
+    (the frame-loop kernel inlines it; numba alone would load the old kernel). The pinned
+    directory starts with the suite's kernels for the unedited sources (the copy has their
+    fingerprint), so only the flight after the edit compiles. The unpinned root
+    (XDG_CACHE_HOME) is keyed the same way: the test below."""
     copy = tmp_path / "copy"
     for part in ("adcs", "scenarios", "requirements"):
         shutil.copytree(ROOT / part, copy / part, ignore=shutil.ignore_patterns("__pycache__"))
+    assert tree_fingerprint(copy / "adcs") == source_fingerprint()
+    copy_the_suites_kernel_cache(tmp_path / "pinned" / "adcs-verify" / source_fingerprint())
     cache_env = {"NUMBA_CACHE_DIR": str(tmp_path / "pinned")}
     before = fly_copy(copy, cache_env)
     source = copy / "adcs" / "environment" / "disturbances.py"

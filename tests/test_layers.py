@@ -45,13 +45,16 @@ def test_the_private_import_check_sees_relative_and_absolute_imports(tmp_path):
 
 
 def test_no_function_is_longer_than_80_lines():
+    """Every source, and the frame-loop kernel as written from the template and the stage table."""
+    from adcs.fly.simulation import FRAME_LOOP
+
     long = []
-    for path in sources():
+    for path in [*sources(), Path(FRAME_LOOP.module.__file__)]:
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 lines = node.end_lineno - node.lineno + 1
                 if lines > MAX_FUNCTION_LINES:
-                    long.append(f"{path.relative_to(ROOT)}:{node.lineno}: {node.name} ({lines} lines)")
+                    long.append(f"{path}:{node.lineno}: {node.name} ({lines} lines)")
     assert long == []
 
 
