@@ -109,3 +109,19 @@ def test_the_kernel_text_writes_one_measure_call_per_sensor_row_and_refuses_an_u
     blind = TOY_ROW._replace(sensor=TOY_ROW.sensor._replace(senses=("key", "q_bi_est")))
     with pytest.raises(ValueError, match="q_bi_est"):
         kernel_text({**STAGES, "horizon_sensor": blind}, ())
+
+
+def test_the_kernel_file_is_written_once_and_elsewhere_when_the_cache_cannot_hold_it(tmp_path, monkeypatch):
+    from adcs.fly import kernel_source
+
+    monkeypatch.setattr(kernel_source, "derived_cache_dir", lambda name: tmp_path / name)
+    first = kernel_source.written_once("text\n", "k")
+    stamp = first.stat().st_mtime_ns
+    assert first == tmp_path / "frame_loop" / "k.py" and kernel_source.written_once("text\n", "k") == first
+    assert first.stat().st_mtime_ns == stamp and list(first.parent.iterdir()) == [first]  # never rewritten, no partials
+    first.write_text("something else\n")  # not this text (a damaged file): written elsewhere, the damage left alone
+    other = kernel_source.written_once("text\n", "k")
+    assert other != first and other.read_text() == "text\n" and first.read_text() == "something else\n"
+    (tmp_path / "blocked").write_text("a file where the cache directory would be")
+    monkeypatch.setattr(kernel_source, "derived_cache_dir", lambda name: tmp_path / "blocked" / name)
+    assert kernel_source.written_once("text\n", "k").read_text() == "text\n"  # a temporary directory: a run never dies of its cache

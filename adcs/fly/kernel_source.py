@@ -7,9 +7,11 @@ helper per stage ran the loop at 0.6x its speed (numba reference-counts every ar
 helper's arguments bind). So each table gets its own kernel text: the template's ``#@``
 lines and its ARGUMENTS are filled in from the table (:func:`kernel_text`), and the loop calls
 every sensor's measure kernel itself, as if written by hand. The text is written once into
-the kernel cache directory under the hash of its content (a file is never rewritten, so
-numba's cached machine code, keyed by the file's path and time stamp, stays valid) and
-imported from there (:func:`load_kernel`).
+the kernel cache directory under the hash of its content, created atomically and never
+rewritten (a concurrent process never reads half a file), and imported from there
+(:func:`load_kernel`). numba files the compiled kernel under a folder named by the hash of that
+file's folder and checks it against a hash of the file's bytes: it belongs to the cache
+directory, not to the checkout.
 """
 
 from __future__ import annotations
@@ -93,7 +95,7 @@ def load_kernel(stages: Table, inputs_fields: tuple[str, ...]) -> ModuleType:
     name = f"adcs_frame_loop_{hashlib.sha256(text.encode()).hexdigest()[:16]}"
     if name in sys.modules:
         return sys.modules[name]
-    path = _written(text, name)
+    path = written_once(text, name)
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
@@ -101,7 +103,7 @@ def load_kernel(stages: Table, inputs_fields: tuple[str, ...]) -> ModuleType:
     return module
 
 
-def _written(text: str, name: str) -> Path:
+def written_once(text: str, name: str) -> Path:
     """``<name>.py`` holding ``text`` in the kernel cache, created atomically (a concurrent
     process writes the same bytes; whichever links first wins and the file is never replaced)."""
     folder = derived_cache_dir("frame_loop")
