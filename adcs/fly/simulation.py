@@ -45,7 +45,6 @@ k1 - k0 samples. :func:`fly` is one segment over the whole run; a long run is ma
 (adcs.fly.segments, adcs.fly.stream), bit for bit the same.
 """
 
-
 from __future__ import annotations
 
 import os
@@ -57,11 +56,11 @@ import numpy as np
 
 from adcs.actuators.magnetorquer import MagnetorquerParams
 from adcs.actuators.reaction_wheel import WheelDrive
+from adcs.core.jit_cache import kernel_is_cached
 from adcs.dynamics import RigidBodyWheels
 from adcs.environment.albedo import AlbedoCells
 from adcs.environment.disturbances import DisturbanceParams
 from adcs.environment.stage import EnvironmentArrays, ExternalTorque
-from adcs.core.jit_cache import kernel_is_cached
 from adcs.fly.kernel_source import load_kernel
 from adcs.fsw.control import ControllerParams
 from adcs.fsw.ekf import workspace as ekf_workspace
