@@ -68,20 +68,6 @@ def copy_the_suites_kernel_cache(fingerprint_dir: Path) -> None:
     (fingerprint_dir / old).rename(fingerprint_dir / new)
 
 
-@pytest.mark.slow
-def test_a_concurrent_pair_on_a_cold_cache_both_pass_and_the_cache_then_stops_growing(tmp_path):
-    """Two processes compile and save the same kernels at once (the race of the original issue:
-    1 concurrent pair in 12 failed); a third run and a fourth then load them and save nothing."""
-    cache = tmp_path / "cache"
-    with ThreadPoolExecutor(2) as pool:
-        results = list(pool.map(lambda _: cli(cache), range(2)))
-    assert [r.returncode for r in results] == [0] * 2, [r.stderr[-1000:] for r in results]
-    settled = len(cache_files(cache))
-    assert settled > 0
-    for _ in range(2):
-        assert cli(cache).returncode == 0 and len(cache_files(cache)) == settled
-
-
 def test_old_fingerprint_directories_are_pruned_but_recent_ones_kept(tmp_path):
     now = time.time()
     current = tmp_path / "current"
@@ -133,15 +119,17 @@ def fly_copy(copy: Path, cache_env: dict) -> float:
 
 
 @pytest.mark.slow
-def test_an_edit_to_an_inlined_module_reaches_the_next_flight_with_the_cache_pinned(tmp_path):
+def test_an_edit_reaches_the_next_flights_which_compile_it_at_once_and_the_cache_then_stops_growing(tmp_path):
     """tau_gg = 3 mu / r^3 o_b x (I o_b): doubling its factor 3 -> 6 in a copy of the package
-    doubles the recorded torque in the next fresh process on the same pinned cache directory
-    (the frame-loop kernel inlines it; numba alone would load the old kernel). The pinned
-    directory starts with the suite's kernels for the unedited sources (the copy has their
-    fingerprint), so only the flight after the edit compiles. The unpinned root
-    (XDG_CACHE_HOME) is keyed the same way: the test below."""
+    doubles the recorded torque on the same pinned cache directory (the frame-loop kernel
+    inlines it; numba alone would load the old kernel). The pinned directory starts with the
+    suite's kernels for the unedited sources (the copy has their fingerprint), so the first
+    flight loads them. After the edit two CLI processes of the copy fly at once on the edited
+    sources' empty directory: both compile and save the same kernels (the race of the original
+    issue: 1 concurrent pair in 12 failed), both pass, and two more runs load them and save
+    nothing. The unpinned root (XDG_CACHE_HOME) is keyed the same way: the test below."""
     copy = tmp_path / "copy"
-    for part in ("adcs", "scenarios", "requirements"):
+    for part in ("adcs", "verify", "scenarios", "requirements"):
         shutil.copytree(ROOT / part, copy / part, ignore=shutil.ignore_patterns("__pycache__"))
     assert tree_fingerprint(copy / "adcs") == source_fingerprint()
     copy_the_suites_kernel_cache(tmp_path / "pinned" / "adcs-verify" / source_fingerprint())
@@ -150,9 +138,23 @@ def test_an_edit_to_an_inlined_module_reaches_the_next_flight_with_the_cache_pin
     source = copy / "adcs" / "environment" / "disturbances.py"
     assert source.read_text().count(GG_LINE) == 1
     source.write_text(source.read_text().replace(GG_LINE, GG_LINE.replace("3.0 *", "6.0 *")))
+    with ThreadPoolExecutor(2) as pool:
+        results = list(pool.map(lambda _: cli_of(copy, cache_env), range(2)))
+    assert [r.returncode for r in results] == [0] * 2, [r.stderr[-1000:] for r in results]
+    settled = len(cache_files(tmp_path / "pinned"))
+    for _ in range(2):
+        assert cli_of(copy, cache_env).returncode == 0 and len(cache_files(tmp_path / "pinned")) == settled
     after = fly_copy(copy, cache_env)
     assert before != 0.0 and after == pytest.approx(2.0 * before, rel=1e-12), (before, after)
     assert len([p for p in (tmp_path / "pinned").rglob("*") if p.is_dir() and len(p.name) == 16]) == 2
+
+
+def cli_of(copy: Path, cache_env: dict) -> subprocess.CompletedProcess:
+    """The CLI of the package copy ``copy`` on SCENARIOS, in a fresh process on ``cache_env``."""
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
+    env |= cache_env | {"PYTHONPATH": str(copy)}
+    return subprocess.run([sys.executable, "-m", "verify.cli", *SCENARIOS], cwd=copy, capture_output=True, text=True,
+                          env=env, timeout=900)
 
 
 @pytest.mark.parametrize("variable", ["NUMBA_CACHE_DIR", "XDG_CACHE_HOME"])
