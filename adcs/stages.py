@@ -94,13 +94,13 @@ def sensor_stage(name: str, record: type, channels: tuple[ChannelSpec, ...], mod
                  ekf_row: int | None = None) -> Stage:
     """The row of sensor ``name``: configured by ``spacecraft.sensors.<name>``, fitted when any
     member's ``inputs.<name>.enabled`` is non-zero."""
-    return Stage(record, channels, configured=lambda s: getattr(s.spacecraft.sensors, name) is not None,
-                 fitted=lambda inputs: bool(getattr(inputs, name).enabled.any()), ekf_row=ekf_row, sensor=model)
+    return processing_stage(name, record, channels)._replace(ekf_row=ekf_row, sensor=model)
 
 
 def processing_stage(sensor: str, record: type, channels: tuple[ChannelSpec, ...]) -> Stage:
-    """The row of the flight software's processing of sensor ``sensor``'s raw outputs
-    (adcs.fsw.measurement): recorded when, and only when, that sensor is."""
+    """A row recorded when, and only when, sensor ``sensor`` is: the sensor's own
+    (:func:`sensor_stage`), or the flight software's processing of its raw outputs
+    (adcs.fsw.measurement)."""
     return Stage(record, channels, configured=lambda s: getattr(s.spacecraft.sensors, sensor) is not None,
                  fitted=lambda inputs: bool(getattr(inputs, sensor).enabled.any()))
 

@@ -110,10 +110,8 @@ print(repr(float(signals["torque_gravity_gradient_b"][0, 0, 0])))
 
 def fly_copy(copy: Path, cache_env: dict) -> float:
     """The recorded gravity-gradient torque (x, frame 0) from a fresh process importing ``copy``."""
-    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
-    env |= cache_env | {"PYTHONPATH": str(copy)}
     done = subprocess.run([sys.executable, "-c", FLY_GRAVITY_GRADIENT], cwd=copy, capture_output=True, text=True,
-                          env=env, timeout=900)
+                          env=copy_env(copy, cache_env), timeout=900)
     assert done.returncode == 0, done.stderr[-3000:]
     return float(done.stdout.strip().splitlines()[-1])
 
@@ -151,10 +149,14 @@ def test_an_edit_reaches_the_next_flights_which_compile_it_at_once_and_the_cache
 
 def cli_of(copy: Path, cache_env: dict) -> subprocess.CompletedProcess:
     """The CLI of the package copy ``copy`` on SCENARIOS, in a fresh process on ``cache_env``."""
-    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
-    env |= cache_env | {"PYTHONPATH": str(copy)}
     return subprocess.run([sys.executable, "-m", "verify.cli", *SCENARIOS], cwd=copy, capture_output=True, text=True,
-                          env=env, timeout=900)
+                          env=copy_env(copy, cache_env), timeout=900)
+
+
+def copy_env(copy: Path, cache_env: dict) -> dict:
+    """This process's environment for a fresh process of the package copy ``copy`` on the cache roots ``cache_env``."""
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
+    return env | cache_env | {"PYTHONPATH": str(copy)}
 
 
 @pytest.mark.parametrize("variable", ["NUMBA_CACHE_DIR", "XDG_CACHE_HOME"])
