@@ -16,6 +16,7 @@ import matplotlib.image
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from matplotlib.collections import LineCollection
 
 from adcs.core.signals import Event
 from adcs.fly.run import load_scenario, run_scenario
@@ -200,8 +201,11 @@ def _curves(ax) -> list[np.ndarray]:
 
 
 def _vertical_lines_at(ax) -> list[float]:
-    return [float(line.get_xdata()[0]) for line in ax.get_lines()
-            if len(line.get_xdata()) == 2 and line.get_xdata()[0] == line.get_xdata()[1]]
+    """The x of every full-height vertical line on ``ax`` (verify.report.plots.vertical_lines
+    draws them as one collection in the x-axis transform: x in data, y from 0 to 1 of the axes)."""
+    return [float(segment[0, 0]) for c in ax.collections if isinstance(c, LineCollection)
+            and c.get_transform() == ax.get_xaxis_transform() for segment in c.get_segments()
+            if segment[0, 0] == segment[1, 0] and (segment[0, 1], segment[1, 1]) == (0.0, 1.0)]
 
 
 def test_attitude_plot_draws_the_recorded_errors_rates_and_target_changes(flown, monkeypatch):

@@ -10,6 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.collections import PolyCollection  # noqa: E402
 
 from adcs.core.signals import Signals  # noqa: E402
 from adcs.core.units import from_si  # noqa: E402
@@ -19,6 +20,38 @@ from verify.windows import intervals  # noqa: E402
 #: how a signal's SI unit is shown on a plot axis
 DISPLAY_UNIT = {"rad": "deg", "rad/s": "deg/s", "N m": "mN m", "N m s": "mN m s", "T": "uT"}
 COLOURS = {"pass": "tab:green", "fail": "tab:red", "untested": "tab:orange", "error": "tab:purple"}
+
+
+def save_png(fig, path, *, dpi: int) -> None:
+    """Write ``fig`` to ``path`` (a file name or a binary stream) as a PNG at ``dpi``, and close it.
+    A constrained-layout figure is laid out once, at that dpi, and then saved as laid out:
+    ``savefig`` would lay it out twice (a draw to lay it out, then the rendering draw, which
+    lays it out again), the larger part of a run's figure time."""
+    engine = fig.get_layout_engine()
+    if engine is not None:
+        fig.set_dpi(dpi)
+        engine.execute(fig)
+        fig.set_layout_engine(None)  # (None, not "none": savefig's layout draw runs for any engine)
+    fig.savefig(path, dpi=dpi, format="png")
+    plt.close(fig)
+
+
+def vertical_lines(ax, xs, *, label: str | None = None, **style) -> None:
+    """A vertical line across ``ax`` at each x (data units), as one collection: hundreds of
+    ``axvline`` artists cost more to draw than the rest of a figure."""
+    if len(xs):
+        ax.vlines(xs, 0.0, 1.0, transform=ax.get_xaxis_transform(), label=label, **style)
+
+
+def vertical_spans(ax, spans, *, label: str | None = None, **style) -> None:
+    """A band across ``ax`` over each (start, end) in data units, as one collection (the
+    ``axvspan`` of many spans at once); x limits take the spans in, y limits stay."""
+    if not len(spans):
+        return
+    ax.add_collection(PolyCollection([[(a, 0.0), (a, 1.0), (b, 1.0), (b, 0.0)] for a, b in spans],
+                                     transform=ax.get_xaxis_transform(), label=label, **style), autolim=False)
+    ax.update_datalim([(min(a for a, _ in spans), 0.0), (max(b for _, b in spans), 0.0)], updatey=False)
+    ax.autoscale_view(scaley=False)
 
 
 def plot_requirement(v: Verdict, signals: Signals, path, *, scenario_name: str) -> None:
@@ -43,8 +76,7 @@ def plot_requirement(v: Verdict, signals: Signals, path, *, scenario_name: str) 
     if "series_si" not in ev:
         ax.text(0.5, 0.5, v.note or "no signal", ha="center", va="center", transform=ax.transAxes, wrap=True)
         ax.set_axis_off()
-        fig.savefig(path, dpi=110, format="png")
-        plt.close(fig)
+        save_png(fig, path, dpi=110)
         return
     t = signals.t_s
     unit = _display_unit(v, ev)
@@ -59,8 +91,7 @@ def plot_requirement(v: Verdict, signals: Signals, path, *, scenario_name: str) 
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), fontsize=7, ncol=5, frameon=False)
     if wide:
         _per_event_histogram(fig.add_subplot(grid[0, 1]), v, per_event)
-    fig.savefig(path, dpi=110, format="png")
-    plt.close(fig)
+    save_png(fig, path, dpi=110)
 
 
 def _draw_signal_and_scope(ax, v: Verdict, signals: Signals, y: np.ndarray, unit: str) -> None:
@@ -75,13 +106,11 @@ def _draw_signal_and_scope(ax, v: Verdict, signals: Signals, y: np.ndarray, unit
     ax.set_ylabel(f"{v.signal} [{unit}]")
     scope = ev.get("scope", [])
     if scope != [(float(t[0]), float(t[-1]))]:  # shade the scope unless it is the whole run
-        for i, (a, b) in enumerate(scope):
-            ax.axvspan(a, b, color="tab:blue", alpha=0.08, zorder=0, lw=0, label="scope" if i == 0 else None)
+        vertical_spans(ax, scope, color="tab:blue", alpha=0.08, zorder=0, lw=0, label="scope")
     worst_seg = ev.get("worst_segment")
     segments = ev.get("segments", [])
     if worst_seg is not None and len(segments) > 1:
-        for i, (a, b) in enumerate(segments[worst_seg]):
-            ax.axvspan(a, b, color="tab:blue", alpha=0.18, zorder=0, lw=0, label="worst segment" if i == 0 else None)
+        vertical_spans(ax, segments[worst_seg], color="tab:blue", alpha=0.18, zorder=0, lw=0, label="worst segment")
     if "sunlit_fraction" in signals:
         shade_eclipses(ax, t, signals["sunlit_fraction"][0])
 
@@ -93,18 +122,17 @@ def _draw_overlays(ax, v: Verdict, ev: dict, unit: str) -> None:
     triggers = ev.get("triggers", [])
     framed = len(o.get("windows", [])) > 3  # the axes will frame one window (_frame)
     if len(triggers) <= 40 or framed:  # more across the whole run would hide the signal
-        for i, tt in enumerate(triggers):
-            ax.axvline(tt, color="k", lw=0.6, ls=":", label="trigger" if i == 0 else None)
+        vertical_lines(ax, triggers, color="k", lw=0.6, ls=":", label="trigger")
     if ev.get("level") and ev.get("metric_unit") == "signal":
         ax.axhline(from_si(ev["limit_si"], unit), color="tab:red", ls="--", lw=1.2, label=f"limit {v.limit:.4g} {v.unit}")
     if "bound" in o:
         ax.axhline(from_si(o["bound"], unit), color="tab:green", ls="--", lw=1.2, label=f"bound {from_si(o['bound'], unit):.3g} {unit}")
     for i, (band, a, b) in enumerate(o.get("bands", [])):
         ax.hlines(from_si(band, unit), a, b, colors="tab:green", linestyles="--", label="settling band" if i == 0 else None)
-    for i, (a, deadline) in enumerate(o.get("deadlines", [])):
-        ax.axvline(deadline, color="tab:red", lw=0.9, ls="--", label=f"limit ({v.limit:.4g} {v.unit} after trigger)" if i == 0 else None)
-    for i, (a, b, label) in enumerate(o.get("spans", [])):
-        ax.axvspan(a, b, color="tab:orange", alpha=0.25, lw=0, label=label if i == 0 else None)
+    vertical_lines(ax, [deadline for _, deadline in o.get("deadlines", [])], color="tab:red", lw=0.9, ls="--",
+                   label=f"limit ({v.limit:.4g} {v.unit} after trigger)")
+    spans = o.get("spans", [])
+    vertical_spans(ax, [(a, b) for a, b, _ in spans], color="tab:orange", alpha=0.25, lw=0, label=spans[0][2] if spans else None)
     if o.get("markers"):
         mt, mv = zip(*o["markers"])
         ax.plot(mt, from_si(np.array(mv), unit), "o", ms=3.5, color="tab:red", label="value at each event")
@@ -160,8 +188,7 @@ def _band_inset(ax, t: np.ndarray, y: np.ndarray, o: dict, unit: str) -> None:
     inset.plot(t, y, color="tab:blue", lw=1.0)
     for band, a, b in o["bands"]:
         inset.hlines(from_si(band, unit), a, b, colors="tab:green", linestyles="--")
-    for _, deadline in o.get("deadlines", []):
-        inset.axvline(deadline, color="tab:red", lw=0.8, ls="--")
+    vertical_lines(inset, [deadline for _, deadline in o.get("deadlines", [])], color="tab:red", lw=0.8, ls="--")
     inset.set_ylim(0, 3 * band_top)
     inset.set_xlim(*ax.get_xlim())
     inset.set_title("zoom on the band", fontsize=7)
@@ -192,9 +219,8 @@ def shade_eclipses(ax, t_s, sunlit, *, label=True):
     """Umbra dark, penumbra light, from the sunlit fraction (1 sun, 0 umbra)."""
     dt = float(t_s[1] - t_s[0]) if t_s.size > 1 else 0.0
     for mask, colour, name in ((sunlit < 1e-9, "0.55", "umbra"), ((sunlit > 1e-9) & (sunlit < 1 - 1e-9), "0.8", "penumbra")):
-        for i, (a, b) in enumerate(intervals(t_s, mask)):  # each span to the next sample: no gaps between spans
-            ax.axvspan(a, min(b + dt, float(t_s[-1])), color=colour, alpha=0.5, lw=0, zorder=0,
-                       label=name if (label and i == 0) else None)
+        spans = [(a, min(b + dt, float(t_s[-1]))) for a, b in intervals(t_s, mask)]  # each to the next sample: no gaps
+        vertical_spans(ax, spans, color=colour, alpha=0.5, lw=0, zorder=0, label=name if label else None)
 
 
 def plot_campaign(batch, path, *, scenario_name: str) -> None:
@@ -224,8 +250,7 @@ def plot_campaign(batch, path, *, scenario_name: str) -> None:
     fig.suptitle(f"{first.text}\n{first.statement}", fontsize=8.5, style="italic")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.savefig(path, dpi=110, format="png")
-    plt.close(fig)
+    save_png(fig, path, dpi=110)
 
 
 def plot_sensitivity(doc: dict, unit: str, *, scenario_name: str) -> bytes:
@@ -257,8 +282,7 @@ def plot_sensitivity(doc: dict, unit: str, *, scenario_name: str) -> bytes:
     ax.legend(fontsize=8, loc="lower right")
     ax.grid(axis="x", alpha=0.3)
     buffer = io.BytesIO()
-    fig.savefig(buffer, dpi=110, format="png")
-    plt.close(fig)
+    save_png(fig, buffer, dpi=110)
     return buffer.getvalue()
 
 
@@ -315,8 +339,7 @@ def plot_environment(signals: Signals, path: Path, *, scenario_name: str, member
     ax_p.grid(True, which="both", alpha=0.3)
     if ax_p.get_legend_handles_labels()[0]:
         ax_p.legend(fontsize=8)
-    fig.savefig(path, dpi=100, format="png")
-    plt.close(fig)
+    save_png(fig, path, dpi=100)
     return path
 
 
@@ -383,8 +406,7 @@ def plot_sensors(signals: Signals, path: Path, *, scenario_name: str, member: in
     axes[-1, 0].set_xlabel("time [s]")
     axes[-1, 0].set_xlim(t[0], t[-1])
     fig.suptitle(f"{scenario_name}: sensors and actuators (member {member})", fontsize=10)
-    fig.savefig(path, dpi=100, format="png")
-    plt.close(fig)
+    save_png(fig, path, dpi=100)
     return path
 
 
@@ -460,6 +482,5 @@ def plot_estimation(signals: Signals, path: Path, *, scenario_name: str, member:
     axes[-1].set_xlabel("time [s]")
     axes[-1].set_xlim(t[0], t[-1])
     fig.suptitle(f"{scenario_name}: attitude determination (member {member})", fontsize=10)
-    fig.savefig(path, dpi=100, format="png")
-    plt.close(fig)
+    save_png(fig, path, dpi=100)
     return path

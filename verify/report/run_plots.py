@@ -10,7 +10,7 @@ import numpy as np  # noqa: E402
 
 from adcs.core.signals import Signals  # noqa: E402
 from adcs.core.units import RPM, from_si  # noqa: E402
-from verify.report.plots import DISPLAY_UNIT, shade_eclipses  # noqa: E402
+from verify.report.plots import DISPLAY_UNIT, save_png, shade_eclipses, vertical_lines  # noqa: E402
 from verify.windows import intervals  # noqa: E402
 
 #: the sensor-availability channels of the wheels plot and their row labels
@@ -21,8 +21,7 @@ def _mark_events(ax, signals: Signals, member: int, *, label: bool) -> None:
     """Target changes as dotted lines, thruster firings as red ticks at the top of ``ax``."""
     changes = [e.time_s for e in signals.events_of("target_change", member)]
     many = len(changes) > 20  # a guidance sequence: lighter lines
-    for i, t in enumerate(changes):
-        ax.axvline(t, color="0.4" if many else "k", lw=0.6 if many else 0.8, ls=":", label="target change" if label and i == 0 else None)
+    vertical_lines(ax, changes, color="0.4" if many else "k", lw=0.6 if many else 0.8, ls=":", label="target change" if label else None)
     firings = [e.time_s for e in signals.events_of("thruster_firing", member)]
     if firings:
         ax.plot(firings, np.full(len(firings), 0.97), "v", color="tab:red", ms=4 if len(firings) > 20 else 6,
@@ -68,8 +67,7 @@ def plot_attitude(signals: Signals, path, *, scenario_name: str, member: int = 0
     axes[-1].set_xlabel("time [s]")
     axes[-1].set_xlim(t[0], t[-1])
     fig.suptitle(f"{scenario_name}: attitude (member {member})", fontsize=10)
-    fig.savefig(path, format="png", dpi=100)
-    plt.close(fig)
+    save_png(fig, path, dpi=100)
     return path
 
 
@@ -117,6 +115,5 @@ def plot_wheels(signals: Signals, path, *, scenario_name: str, member: int = 0):
     axes[-1].set_xlim(t[0], t[-1])
     sensors = "sensor availability" if valid else "no sensor fitted"
     fig.suptitle(f"{scenario_name}: reaction wheels and {sensors} (member {member})", fontsize=10)
-    fig.savefig(path, format="png", dpi=100)
-    plt.close(fig)
+    save_png(fig, path, dpi=100)
     return path
