@@ -23,6 +23,7 @@ from adcs.core.jit_cache import (
     IN_USE_S,
     KEEP_OTHER,
     cache_base,
+    compiled_once,
     configure_numba_cache,
     prune_fingerprints,
     source_fingerprint,
@@ -123,9 +124,10 @@ def test_an_edit_reaches_the_next_flights_which_compile_it_at_once_and_the_cache
     inlines it; numba alone would load the old kernel). The pinned directory starts with the
     suite's kernels for the unedited sources (the copy has their fingerprint), so the first
     flight loads them. After the edit two CLI processes of the copy fly at once on the edited
-    sources' empty directory: both compile and save the same kernels (the race of the original
-    issue: 1 concurrent pair in 12 failed), both pass, and two more runs load them and save
-    nothing. The unpinned root (XDG_CACHE_HOME) is keyed the same way: the test below."""
+    sources' empty directory (the race of the original issue: 1 concurrent pair in 12 failed):
+    both pass, and the frame loop compiles once (adcs.core.jit_cache.compiled_once): one
+    process saves it, the other loads what the first saved. Two more runs load everything and
+    save nothing. The unpinned root (XDG_CACHE_HOME) is keyed the same way: the test below."""
     copy = tmp_path / "copy"
     for part in ("adcs", "verify", "scenarios", "requirements"):
         shutil.copytree(ROOT / part, copy / part, ignore=shutil.ignore_patterns("__pycache__"))
@@ -137,8 +139,12 @@ def test_an_edit_reaches_the_next_flights_which_compile_it_at_once_and_the_cache
     assert source.read_text().count(GG_LINE) == 1
     source.write_text(source.read_text().replace(GG_LINE, GG_LINE.replace("3.0 *", "6.0 *")))
     with ThreadPoolExecutor(2) as pool:
-        results = list(pool.map(lambda _: cli_of(copy, cache_env), range(2)))
+        results = list(pool.map(lambda _: cli_of(copy, cache_env | {"NUMBA_DEBUG_CACHE": "1"}), range(2)))
     assert [r.returncode for r in results] == [0] * 2, [r.stderr[-1000:] for r in results]
+    kernel_log = [[line for line in r.stdout.splitlines() if "fly_members_kernel" in line] for r in results]
+    saved = [any("data saved to" in line for line in log) for log in kernel_log]
+    loaded = [any("data loaded from" in line for line in log) for log in kernel_log]
+    assert sorted(saved) == [False, True] and loaded == [not s for s in saved], kernel_log
     settled = len(cache_files(tmp_path / "pinned"))
     for _ in range(2):
         assert cli_of(copy, cache_env).returncode == 0 and len(cache_files(tmp_path / "pinned")) == settled
@@ -179,3 +185,61 @@ def test_either_cache_root_holds_the_kernels_under_the_sources_fingerprint(tmp_p
     source.write_text(source.read_text().replace(GG_LINE, GG_LINE.replace("3.0 *", "6.0 *")))
     tree_fingerprint.cache_clear()
     assert tree_fingerprint(copy) != before
+
+
+# --- a cold kernel compiles in one process at a time --------------------------------------------
+
+TINY_KERNEL = """
+from numba import njit
+
+
+@njit(cache=True)
+def plus_one(x):
+    return x + 1.0
+"""
+
+CALL_TINY_KERNEL = """
+import sys, time
+from pathlib import Path
+from adcs.core.jit_cache import compiled_once
+sys.path.insert(0, sys.argv[1])
+import tiny
+print("waiting", flush=True)
+with compiled_once(Path(tiny.__file__), tiny.plus_one):
+    entered = time.time()
+    assert tiny.plus_one(1.0) == 2.0
+print(entered, tiny.plus_one.stats.cache_hits[tiny.plus_one.signatures[0]], flush=True)
+"""
+
+
+def test_a_cold_kernel_waits_for_the_process_compiling_it_and_then_loads_it(tmp_path):
+    """While another process holds a kernel's compile lock (adcs.core.jit_cache.compiled_once),
+    a process calling it cold waits and then compiles it; the next process finds it in the
+    cache and goes straight through (without a lock: it loads it)."""
+    import fcntl
+
+    (tmp_path / "tiny.py").write_text(TINY_KERNEL)
+    env = {k: v for k, v in os.environ.items() if k != "XDG_CACHE_HOME"} | {"NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    command = [sys.executable, "-c", CALL_TINY_KERNEL, str(tmp_path)]
+    with open(tmp_path / "tiny.compile.lock", "a") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        first = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        assert first.stdout.readline().strip() == "waiting"
+        time.sleep(1.0)  # time enough to compile the tiny kernel, were it not waiting
+        released = time.time()
+    out, err = first.communicate(timeout=300)
+    assert first.returncode == 0, err
+    entered, hits = out.split()
+    assert float(entered) >= released and hits == "0"  # it waited, then compiled
+    second = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
+    assert second.returncode == 0, second.stderr
+    assert second.stdout.split()[-1] == "1"  # loaded from the cache the first one saved
+
+
+def test_without_a_place_for_the_lock_the_kernel_still_runs(tmp_path):
+    from numba import njit
+
+    kernel = njit(lambda x: x + 1.0)
+    with compiled_once(tmp_path / "no" / "such" / "dir" / "kernel.py", kernel):
+        assert kernel(1.0) == 2.0
+    assert not (tmp_path / "no").exists()

@@ -29,6 +29,7 @@ import hashlib
 import os
 import shutil
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 PACKAGE_ROOT = Path(__file__).resolve().parents[1]  # adcs/
@@ -113,3 +114,30 @@ def kernel_is_cached(source: Path, function: str) -> bool:
 
     root = Path(numba_config.CACHE_DIR) / _CacheLocator.get_suitable_cache_subpath(str(source))
     return root.is_dir() and any(root.glob(f"{source.stem}.{function}-*.nbi"))
+
+
+@contextmanager
+def compiled_once(source: Path, dispatcher):
+    """Around a call of ``dispatcher`` (a cached kernel of the module file ``source``): when
+    neither this process nor numba's on-disk cache holds it yet, hold an exclusive lock on
+    ``<source>.compile.lock`` for the call, so that processes started at once on a cold cache
+    compile it once: the first compiles and saves it, the others wait, then load it (two cold
+    processes on two cores compiled it twice, about 90 s of CPU each). The operating system
+    releases the lock of a process that dies. Without the lock (no ``fcntl``, or a directory
+    that cannot hold the file) each process compiles on its own: a run never fails for it."""
+    if dispatcher.signatures or kernel_is_cached(source, dispatcher.__name__):
+        yield
+        return
+    try:
+        import fcntl
+
+        handle = open(source.with_suffix(".compile.lock"), "a")
+    except (ImportError, OSError):
+        yield
+        return
+    with handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX)
+        except OSError:  # a file system without locks
+            pass
+        yield

@@ -56,7 +56,7 @@ import numpy as np
 
 from adcs.actuators.magnetorquer import MagnetorquerParams
 from adcs.actuators.reaction_wheel import WheelDrive
-from adcs.core.jit_cache import kernel_is_cached
+from adcs.core.jit_cache import compiled_once, kernel_is_cached
 from adcs.dynamics import RigidBodyWheels
 from adcs.environment.albedo import AlbedoCells
 from adcs.environment.disturbances import DisturbanceParams
@@ -183,6 +183,11 @@ class FrameLoop:
         """Whether this kernel is in numba's on-disk cache (no compilation before the first flight)."""
         return kernel_is_cached(Path(self.module.__file__), "fly_members_kernel")
 
+    def compiled_once(self):
+        """A context for a call of the kernel: a cold kernel compiles in one process at a time
+        (adcs.core.jit_cache.compiled_once); the others load what it saved."""
+        return compiled_once(Path(self.module.__file__), self.module.fly_members_kernel)
+
 
 _LOOPS: dict[type, FrameLoop] = {}
 
@@ -230,13 +235,14 @@ def fly_segment(inputs, state: FlightState, k0: int, k1: int, *, threads: int | 
     kernel = loop.module.fly_members_kernel
     n = inputs.n_members
     workers = max(1, min(n, threads or os.cpu_count() or 1))
-    if workers == 1:
-        kernel(0, n, k0, k1, **named)
-        return record
-    bounds = np.linspace(0, n, workers + 1).round().astype(np.int64)
-    with ThreadPoolExecutor(workers) as pool:
-        for done in [pool.submit(kernel, int(lo), int(hi), k0, k1, **named) for lo, hi in zip(bounds[:-1], bounds[1:])]:
-            done.result()
+    with loop.compiled_once():
+        if workers == 1:
+            kernel(0, n, k0, k1, **named)
+            return record
+        bounds = np.linspace(0, n, workers + 1).round().astype(np.int64)
+        with ThreadPoolExecutor(workers) as pool:
+            for done in [pool.submit(kernel, int(lo), int(hi), k0, k1, **named) for lo, hi in zip(bounds[:-1], bounds[1:])]:
+                done.result()
     return record
 
 
