@@ -5,5 +5,6 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 bash "$root/scripts/ensure_env.sh"
 cd "$root"
 # One worker per core (pytest-xdist), a test file's tests on one worker so that its module
-# fixtures fly once; later arguments win (bash test.sh -n 0 runs in this process).
-exec "$root/.venv/bin/python" -m pytest -n auto --dist loadfile "$@"
+# fixtures fly once, the files in the order tests/conftest.py gives them (the slow ones first);
+# later arguments win (bash test.sh -n 0 runs in this process).
+exec "$root/.venv/bin/python" -m pytest -n auto --dist loadfile --no-loadscope-reorder "$@"

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from tests.conftest import without_figures
 from verify.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -63,7 +64,8 @@ def verdicts(tmp_path_factory):
         d["requirements"][0]["file"] = str(ROOT / "requirements" / "canx45.yaml")
         paths.append(tmp / f"{name}.yaml")
         paths[-1].write_text(yaml.safe_dump(d, sort_keys=False))
-    main([str(p) for p in paths] + ["--out", str(tmp / "out")])
+    with without_figures():  # (test_mission_scenarios draws the ATO scenario's)
+        main([str(p) for p in paths] + ["--out", str(tmp / "out")])
     runs = json.loads((tmp / "out" / "results.json").read_text())["runs"]
     return {run["name"]: {r["id"]: r for r in run["requirements"]} for run in runs}
 

@@ -19,11 +19,11 @@ import subprocess
 import sys
 import zlib
 from pathlib import Path
-from unittest import mock
 
 import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
 
+from tests.conftest import without_figures
 from verify.cli import main as cli_main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -125,9 +125,7 @@ def main(argv):
     LAST_ARGV[:] = argv
     scenario = next(Path(a) for a in argv if a.endswith(".yaml"))
     plotted = zlib.crc32(scenario.read_bytes() + (scenario.parent.parent / "requirements" / "canx45.yaml").read_bytes())
-    with contextlib.ExitStack() as stack:
-        if plotted % PLOTTED_ONE_IN:
-            stack.enter_context(mock.patch("verify.report.figures.run_figures", lambda *args, **kwargs: {}))
+    with without_figures() if plotted % PLOTTED_ONE_IN else contextlib.nullcontext():
         return cli_main(argv)
 
 

@@ -74,8 +74,10 @@ TOY_TABLE = {**STAGES, "horizon_sensor": TOY_ROW}
 
 @pytest.fixture(scope="module")
 def toy_flight():
-    """The ATO scenario's first 300 s flown by the bundled table's loop and by the toy table's
-    (the horizon sensor fitted, with noise), from the same built inputs."""
+    """The ATO scenario's first 300 s flown by the toy table's loop (the horizon sensor fitted,
+    with noise) and by the bundled table's, from the same built inputs. The toy's first: on a
+    cold cache the suite's first worker compiles the bundled kernel meanwhile (conftest.FIRST),
+    and this one then loads it."""
     data = yaml.safe_load((ROOT / "scenarios" / "canx45_ato.yaml").read_text())
     data["simulation"]["duration_s"] = 300.0
     data["requirements"] = []
@@ -84,7 +86,8 @@ def toy_flight():
     n = built.inputs.n_members
     toy_inputs = loop.inputs(**built.inputs._asdict(),
                              horizon_sensor=horizon_sensor_from_config(HorizonSensorConfig(noise_std=1e-3), n))
-    return built, fly(built.inputs), toy_inputs, fly(toy_inputs)
+    toy = fly(toy_inputs)
+    return built, fly(built.inputs), toy_inputs, toy
 
 
 def test_a_toy_sensor_added_by_one_table_row_flies_and_is_recorded(toy_flight):
