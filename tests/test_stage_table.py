@@ -2,6 +2,7 @@
 tuple, the recorded stages, the kernel's record arguments and the EKF's measurement rows all
 follow it."""
 
+import hashlib
 import inspect
 from pathlib import Path
 
@@ -112,6 +113,22 @@ def test_the_kernel_text_writes_one_measure_call_per_sensor_row_and_refuses_an_u
     blind = TOY_ROW._replace(sensor=TOY_ROW.sensor._replace(senses=("key", "q_bi_est")))
     with pytest.raises(ValueError, match="q_bi_est"):
         kernel_text({**STAGES, "horizon_sensor": blind}, ())
+
+
+def test_an_edit_of_a_sensor_module_outside_the_package_changes_the_kernel_text(tmp_path, monkeypatch):
+    """The cache is keyed by adcs/ alone: a sensor module outside it puts the hash of its bytes in
+    the kernel's text (so an edit compiles anew); the bundled table's text has none."""
+    import tests.toy_sensor as toy_module
+
+    fields = inputs_type(TOY_TABLE)._fields
+    text = kernel_text(TOY_TABLE, fields)
+    digest = hashlib.sha256(Path(toy_module.__file__).read_bytes()).hexdigest()[:16]
+    assert f"# tests.toy_sensor: sha256 {digest}" in text.splitlines()[:3]
+    assert "sha256" not in kernel_text(STAGES, inputs_type(STAGES)._fields)
+    edited = tmp_path / "toy_sensor.py"
+    edited.write_text(Path(toy_module.__file__).read_text() + "# an edit\n")
+    monkeypatch.setattr(toy_module, "__file__", str(edited))
+    assert kernel_text(TOY_TABLE, fields) != text
 
 
 def test_the_kernel_file_is_written_once_and_elsewhere_when_the_cache_cannot_hold_it(tmp_path, monkeypatch):

@@ -24,7 +24,7 @@ import tempfile
 from pathlib import Path
 from types import ModuleType
 
-from adcs.core.jit_cache import derived_cache_dir
+from adcs.core.jit_cache import PACKAGE_ROOT, derived_cache_dir
 from adcs.stages import Table, sensor_stages
 
 TEMPLATE = Path(__file__).with_name("frame_loop.py")
@@ -78,7 +78,25 @@ def kernel_text(stages: Table, inputs_fields: tuple[str, ...]) -> str:
         else:
             lines.append(line)
     text = "\n".join(lines).replace("ARGUMENTS)", kernel_arguments_text(inputs_fields, stages) + ")")
-    return f"# Written by adcs.fly.kernel_source from adcs/fly/frame_loop.py and a stage table; never edited.\n{text}\n"
+    header = ["# Written by adcs.fly.kernel_source from adcs/fly/frame_loop.py and a stage table; never edited.",
+              *_outside_the_package(sensors)]
+    return "\n".join([*header, text]) + "\n"
+
+
+def _outside_the_package(sensors: Table) -> list[str]:
+    """A line ``# <module>: sha256 <digest of its file>`` per sensor module outside adcs/. The
+    kernel cache's directory is keyed by adcs/ alone (adcs.core.jit_cache) and numba checks a
+    cached kernel against its own file's bytes, so without this line an edit of such a module
+    (a user's sensor, tests/toy_sensor.py) would fly the kernel compiled before the edit; with
+    it the text, its file and its cache entry change. (What that module imports from outside
+    adcs/ is not followed.)"""
+    lines = []
+    for s in sensors.values():
+        module = s.sensor.measure.__module__
+        source = Path(sys.modules[module].__file__).resolve()
+        if not source.is_relative_to(PACKAGE_ROOT):
+            lines.append(f"# {module}: sha256 {hashlib.sha256(source.read_bytes()).hexdigest()[:16]}")
+    return lines
 
 
 def _measure_lines(name: str, sensor) -> list[str]:
