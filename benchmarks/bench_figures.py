@@ -1,0 +1,55 @@
+"""The figures of a run with --out: what each costs, against the whole run.
+
+    .venv/bin/python benchmarks/bench_figures.py [--repeat 3] [scenarios/canx45_ato.yaml]
+
+Runs the CLI once on the scenario with ``--out`` (in this process; the result cache off), keeping
+each figure's drawing (verify.report.figures), then draws each again ``--repeat`` times and
+prints the best wall time per figure, their sum, and the sum's share of the run's wall time.
+For canx45_ato the figures were about three quarters of the README's command (measured when
+the figures' layout and markers were made cheaper; docs/design.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+from timing import best_of  # benchmarks/timing.py (the script's own directory is on sys.path)
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", nargs="?", default=str(ROOT / "scenarios" / "canx45_ato.yaml"))
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    os.environ["ADCS_VERIFY_RESULT_CACHE"] = "off"  # fly and draw, not the result cache
+    import verify.report.figures as figures
+    from verify.cli import main as cli
+
+    drawings, png = [], figures._png
+
+    def kept(draw) -> bytes:
+        drawings.append(draw)
+        return png(draw)
+
+    figures._png = kept
+    with tempfile.TemporaryDirectory() as out:
+        started = time.perf_counter()
+        cli([args.scenario, "--out", out])
+        run_s = time.perf_counter() - started
+        figures._png = png
+        names = [p.name for p in sorted(Path(out).rglob("*.png"), key=lambda p: p.stat().st_mtime_ns)]
+    costs = [best_of(args.repeat, lambda d=d: png(d)) for d in drawings]
+    print(f"\n{Path(args.scenario).name}: {len(costs)} figures")
+    for name, cost in zip(names, costs):
+        print(f"  {name:28s} {cost:6.2f} s")
+    print(f"  {'all figures':28s} {sum(costs):6.2f} s, {sum(costs) / run_s:.0%} of the run with --out ({run_s:.2f} s wall)")
+
+
+if __name__ == "__main__":
+    main()
