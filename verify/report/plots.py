@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import PolyCollection  # noqa: E402
+from matplotlib.colors import to_rgba  # noqa: E402
 
 from adcs.core.signals import Signals  # noqa: E402
 from adcs.core.units import from_si  # noqa: E402
@@ -319,7 +320,8 @@ def plot_environment(signals: Signals, path: Path, *, scenario_name: str, member
 
     ax_g = fig.add_subplot(grid[2, 0])
     lat, lon = np.rad2deg(signals["latitude"][0]), np.rad2deg(signals["longitude"][0])
-    ax_g.scatter(lon, lat, c=np.where(sunlit > 0.5, "gold", "midnightblue"), s=2)
+    # one RGBA row per sample (matplotlib would parse a colour name per sample: a second per orbit)
+    ax_g.scatter(lon, lat, c=np.where((sunlit > 0.5)[:, None], to_rgba("gold"), to_rgba("midnightblue")), s=2)
     ax_g.set_xlim(-180, 180)
     ax_g.set_ylim(-90, 90)
     ax_g.set_xlabel("longitude [deg]")
