@@ -5,8 +5,9 @@
 Runs the CLI once on the scenario with ``--out`` (in this process; the result cache off), keeping
 each figure's drawing (verify.report.figures), then draws each again ``--repeat`` times and
 prints the best wall time per figure, their sum, and the sum's share of the run's wall time.
-For canx45_ato the figures were about three quarters of the README's command (measured when
-the figures' layout and markers were made cheaper; docs/design.md).
+Measured on the reference 2-core machine for canx45_ato (best of 3, alternated): 5.66 s of
+figures in 10.1 s before their layout ran once and their markers became collections, 4.35 s
+in 8.1 s after (the PNGs pixel-identical).
 """
 
 from __future__ import annotations
