@@ -1,6 +1,6 @@
 """The evidence plot is drawn from the verdict's description: the limit of a level metric as a
 horizontal line in the limit's unit, settling bands and deadlines, the worst point; checked on
-the figure itself (its artists), not by eye."""
+the figure itself (its artists), not by eye; and the drawing helpers every figure shares."""
 
 import io
 
@@ -55,3 +55,43 @@ def test_settling_draws_its_band_deadline_and_settled_mark(drawn):
     labels = {artist.get_label() for artist in ax.get_children() if isinstance(artist.get_label(), str)}
     assert {"settling band", "limit (50 s after trigger)"} <= labels
     assert any(label.startswith("settled 20 s") for label in labels)
+
+
+def test_spans_and_lines_over_the_axes_height_move_the_x_limits_only():
+    """vertical_spans / vertical_lines (one collection each): a span beyond the data widens the
+    x limits, and neither touches the y limits, on a linear or a log axis."""
+    fig, (lin, log) = plots.plt.subplots(2, 1)
+    for ax in (lin, log):
+        ax.plot([0.0, 10.0], [1.0, 100.0])
+        ax.set_yscale("log" if ax is log else "linear")
+        before = ax.get_ylim()
+        plots.vertical_spans(ax, [(2.0, 3.0), (12.0, 15.0)], color="k", label="spans")
+        plots.vertical_lines(ax, [4.0, 5.0], color="r", label="lines")
+        ax.autoscale_view()
+        assert ax.get_xlim()[1] >= 15.0 and ax.get_ylim() == pytest.approx(before)
+        assert ax.get_legend_handles_labels()[1] == ["spans", "lines"]  # one legend entry each
+    plots.plt.close(fig)
+
+
+def test_a_laid_out_figure_is_saved_as_savefig_would_save_it():
+    """save_png lays a constrained figure out once and saves it: the same pixels as savefig's own
+    two passes."""
+    import matplotlib.image
+
+    def figure():
+        fig, axes = plots.plt.subplots(3, 1, sharex=True, layout="constrained")
+        for i, ax in enumerate(axes):
+            ax.plot(np.arange(100.0), np.sin(np.arange(100.0) / (i + 3)) * 10 ** i, label=f"series {i}")
+            ax.set_ylabel(f"quantity {i} [unit]")
+            ax.legend(loc="upper right")
+        fig.suptitle("a title\nof two lines")
+        return fig
+
+    ours, theirs = io.BytesIO(), io.BytesIO()
+    plots.save_png(figure(), ours, dpi=110)  # (not the figure's own 100 dpi: the layout is made at 110)
+    fig = figure()
+    fig.savefig(theirs, dpi=110, format="png")
+    plots.plt.close(fig)
+    ours.seek(0)
+    theirs.seek(0)
+    np.testing.assert_array_equal(matplotlib.image.imread(ours), matplotlib.image.imread(theirs))
