@@ -32,19 +32,23 @@ def main() -> None:
     import verify.report.figures as figures
     from verify.cli import main as cli
 
-    drawings, png = [], figures._png
+    drawings, names, png, run_figures = [], [], figures._png, figures.run_figures
 
     def kept(draw) -> bytes:
         drawings.append(draw)
         return png(draw)
 
-    figures._png = kept
+    def named(*args, **kwargs) -> dict:  # the figures' names, in the order they were drawn
+        drawn = run_figures(*args, **kwargs)
+        names.extend(drawn)
+        return drawn
+
+    figures._png, figures.run_figures = kept, named
     with tempfile.TemporaryDirectory() as out:
         started = time.perf_counter()
         cli([args.scenario, "--out", out])
         run_s = time.perf_counter() - started
-        figures._png = png
-        names = [p.name for p in sorted(Path(out).rglob("*.png"), key=lambda p: p.stat().st_mtime_ns)]
+    figures._png, figures.run_figures = png, run_figures
     costs = [best_of(args.repeat, lambda d=d: png(d)) for d in drawings]
     print(f"\n{Path(args.scenario).name}: {len(costs)} figures")
     for name, cost in zip(names, costs):

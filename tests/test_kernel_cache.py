@@ -2,10 +2,10 @@
 processes (issue: the cache broke every run after the 33rd, and 1 concurrent pair in 12).
 
 Each process gets its own cache root (XDG_CACHE_HOME) so the test sees exactly what the CLI
-writes there. Slow: the cold runs compile the kernels (about a minute and a half on two cores), so
-each test compiles only what it is about: the cold concurrent pair compiles, the forty sequential
-runs (test_kernel_cache_repeat.py) start from a copy of the suite's own warm cache, and the edit
-test compiles twice (before and after the edit)."""
+writes there. Slow: a cold run compiles the frame loop (about a minute and a half on two cores),
+so only the edit test compiles it, once, after the edit (its concurrent pair: one compiles, the
+other waits and loads); it and the forty sequential runs (test_kernel_cache_repeat.py) start
+from a copy of the suite's own warm cache, and the compile lock is shown on a tiny kernel."""
 
 import os
 import shutil
@@ -219,7 +219,7 @@ def test_a_cold_kernel_waits_for_the_process_compiling_it_and_then_loads_it(tmp_
     import fcntl
 
     (tmp_path / "tiny.py").write_text(TINY_KERNEL)
-    env = {k: v for k, v in os.environ.items() if k != "XDG_CACHE_HOME"} | {"NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    env = copy_env(ROOT, {"NUMBA_CACHE_DIR": str(tmp_path / "cache")})
     command = [sys.executable, "-c", CALL_TINY_KERNEL, str(tmp_path)]
     with open(tmp_path / "tiny.compile.lock", "a") as held:
         fcntl.flock(held, fcntl.LOCK_EX)
