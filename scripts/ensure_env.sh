@@ -21,9 +21,18 @@ if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ] || [ "$constrain
     say "creating the virtual environment $venv ..."
     python3 -m venv "$venv"
   fi
-  say "installing adcs-verify and its dependencies (numpy, scipy, numba, sgp4, ppigrf, matplotlib, pydantic, pytest, hypothesis) into .venv; the first time takes about a minute ..."
+  say "installing adcs-verify and its dependencies (numpy, scipy, numba, sgp4, ppigrf, matplotlib, pydantic, pytest, hypothesis) into .venv; the first time takes under a minute ..."
   quiet_pip install --quiet --upgrade pip -c "$constraints"
-  quiet_pip install --quiet -c "$constraints" -e "$root[test]"
+  # uv (pinned in constraints.txt) installs the same pinned versions as pip in half the time (a
+  # 2-core machine with empty caches: 26 s against 55 s); pip does it where uv cannot. Bytecode is
+  # compiled at install, as pip does: where PYTHONDONTWRITEBYTECODE is set, nothing compiles it
+  # later, and every process's imports would take twice as long.
+  if ! { quiet_pip install --quiet -c "$constraints" uv \
+         && "$venv/bin/python" -m uv pip install --quiet --compile-bytecode --python "$venv/bin/python" \
+              -c "$constraints" -e "$root[test]"; }; then
+    say "uv could not install; installing with pip instead ..."
+    quiet_pip install --quiet -c "$constraints" -e "$root[test]"
+  fi
   touch "$stamp"
   say "installed in $(( $(date +%s) - started )) s; later runs skip this step"
 fi
