@@ -49,7 +49,7 @@ def test_cholesky_solve_matches_numpy():
 def test_update_is_the_kalman_update_for_a_linear_measurement():
     """Gyro block, h = omega + beta (linear): dx = K r, P+ = (1 - K H) P, K = P H' (H P H' + R)^-1."""
     work = workspace()
-    x, P, _, _, tmp, r, H, R_diag, S, PHt, K, IKH, _, q_tmp, C = work
+    x, P, _, _, tmp, r, H, R_diag, S, PHt, K, _, _, q_tmp, C = work
     x[:] = nominal(RNG.normal(size=3) * 0.01, random_quaternion(), RNG.normal(size=3) * 1e-3)
     P[:, :] = random_spd(N_ERROR) * 1e-4
     P0, x0 = P.copy(), x.copy()
@@ -57,7 +57,7 @@ def test_update_is_the_kalman_update_for_a_linear_measurement():
     z[:3] = RNG.normal(size=3) * 0.01
     measurement_rows_into(SENSOR_GYRO, x, C, z, np.zeros(3), q_tmp, r, H, 0)
     R_diag[:3] = 1e-6
-    assert kalman_update_into(x, P, r, H, R_diag, 3, S, PHt, K, IKH, tmp, q_tmp)
+    assert kalman_update_into(x, P, r, H, R_diag, 3, S, PHt, K, tmp, q_tmp)
     h = np.zeros((3, N_ERROR))
     h[:, 0:3] = h[:, 6:9] = np.eye(3)
     gain = P0 @ h.T @ np.linalg.inv(h @ P0 @ h.T + 1e-6 * np.eye(3))
@@ -178,36 +178,38 @@ def test_torque_free_model_conserves_inertial_angular_momentum():
     assert abs(np.linalg.norm(x[3:7]) - 1) < 1e-15
 
 
-def test_covariance_stays_symmetric_positive_definite_over_many_cycles():
+@pytest.mark.parametrize("sigma", [0.01, np.radians(70 / 3600)])  # a magnetometer's direction; BRITE's star tracker
+def test_covariance_stays_symmetric_positive_definite_over_many_cycles(sigma):
+    """From a 0.3 rad^2 attitude prior, down to measurements 10^6 times more certain than it."""
     work = workspace()
-    x, P, F, Phi, tmp, r, H, R_diag, S, PHt, K, IKH, rk4, q_tmp, C = work
+    x, P, F, Phi, tmp, r, H, R_diag, S, PHt, K, step, rk4, q_tmp, C = work
     x[:] = nominal(np.radians([1.0, 0.5, -0.5]), random_quaternion())
     P[:, :] = np.diag([1e-4] * 3 + [0.3] * 3 + [1e-6] * 3)
     ref = np.array([0.0, 0.6, 0.8])
     for k in range(500):
         propagate_into(x, P, 1.0, 4, INERTIA, INERTIA_INV, np.zeros(3), np.zeros((4, 3)), np.full(3, 1e-7), 1e-5, 1e-6,
-                       F, Phi, IKH, tmp, rk4)
+                       F, Phi, step, tmp, rk4)
         C[:, :] = quat_to_matrix(x[3:7])
         z = np.zeros(4)
-        z[:3] = C @ ref + RNG.normal(size=3) * 0.01
+        z[:3] = C @ ref + RNG.normal(size=3) * sigma
         measurement_rows_into(SENSOR_MAGNETOMETER, x, C, z, ref, q_tmp, r, H, 0)
-        R_diag[:3] = 1e-4
-        assert kalman_update_into(x, P, r, H, R_diag, 3, S, PHt, K, IKH, tmp, q_tmp)
+        R_diag[:3] = sigma**2
+        assert kalman_update_into(x, P, r, H, R_diag, 3, S, PHt, K, tmp, q_tmp)
         np.testing.assert_array_equal(P, P.T)
-    assert np.linalg.eigvalsh(P).min() > 0
+        assert np.linalg.eigvalsh(P).min() > 0
 
 
 @pytest.mark.parametrize("bad", [0.0, -1.0])
 def test_singular_innovation_covariance_changes_nothing(bad):
     work = workspace()
-    x, P, _, _, tmp, r, H, R_diag, S, PHt, K, IKH, _, q_tmp, C = work
+    x, P, _, _, tmp, r, H, R_diag, S, PHt, K, _, _, q_tmp, C = work
     x[:] = nominal(np.zeros(3), np.array([0, 0, 0, 1.0]))
     P[:, :] = 0.0
     H[:3, :] = 0.0
     r[:3] = 1.0
     R_diag[:3] = bad
     before = x.copy()
-    assert not kalman_update_into(x, P, r, H, R_diag, 3, S, PHt, K, IKH, tmp, q_tmp)
+    assert not kalman_update_into(x, P, r, H, R_diag, 3, S, PHt, K, tmp, q_tmp)
     np.testing.assert_array_equal(x, before)
 
 

@@ -45,7 +45,8 @@ Measurement blocks (3 rows each, residual r = z - h(x_est), H = dh/d(dx)):
     star tracker  r = 2 vec(q_meas (x) q_est^-1)  (eta >= 0),         H = [0, 1, 0]
 ((h)^x: C(dq) C v ~ v - d_theta x v = v + v^x d_theta.)
 
-Update, K = P H^T (H P H^T + R)^-1, dx = K r, Joseph form P <- (1 - K H) P (1 - K H)^T + K R K^T;
+Update, K = P H^T (H P H^T + R)^-1, dx = K r, P <- P - K (P H^T)^T (= (1 - K H) P for this optimal K: the
+Joseph form's value in a ninth of its products, symmetric by construction);
 reset: omega += d_omega, q <- dq (x) q with dq = [d_theta/2, 1] / sqrt(1 + |d_theta|^2/4), beta += d_beta.
 The S^-1 solve is a hand-written Cholesky on preallocated scratch: numba's np.linalg allocates
 its results on every call, and this runs every frame of every member.
@@ -74,7 +75,7 @@ MAX_ROWS = 3 * len(SENSOR_NAMES)
 @njit(cache=True)
 def workspace():
     """Scratch arrays of one member's filter: (x, P, A, Phi, tmp (12, 9), r, H, R_diag, S, PHt, K,
-    IKH (also the propagation's step transition), rk4 (5, 7), q_tmp (2, 4), C (3, 3))."""
+    step (the propagation's step transition), rk4 (5, 7), q_tmp (2, 4), C (3, 3))."""
     return (
         np.zeros(N_NOMINAL), np.zeros((N_ERROR, N_ERROR)), np.zeros((N_ERROR, N_ERROR)), np.zeros((N_ERROR, N_ERROR)),
         np.zeros((MAX_ROWS, N_ERROR)), np.zeros(MAX_ROWS), np.zeros((MAX_ROWS, N_ERROR)), np.zeros(MAX_ROWS),
@@ -310,7 +311,7 @@ def cholesky_solve_into(S, B, m, n):
 
 
 @njit(cache=True)
-def kalman_update_into(x, P, r, H, R_diag, m, S, PHt, K, IKH, tmp, q_tmp):
+def kalman_update_into(x, P, r, H, R_diag, m, S, PHt, K, tmp, q_tmp):
     """One EKF update with the first m rows of (r, H, R_diag), then the reset of x (module
     docstring). Returns False (and changes nothing) if the innovation covariance is singular."""
     for i in range(N_ERROR):
@@ -335,22 +336,15 @@ def kalman_update_into(x, P, r, H, R_diag, m, S, PHt, K, IKH, tmp, q_tmp):
     for i in range(N_ERROR):
         for a in range(m):
             K[i, a] = tmp[a, i]
-    # Joseph form: P <- (1 - K H) P (1 - K H)^T + K R K^T
-    for i in range(N_ERROR):
-        for j in range(N_ERROR):
-            acc = 0.0
-            for a in range(m):
-                acc += K[i, a] * H[a, j]
-            IKH[i, j] = (1.0 if i == j else 0.0) - acc
-    _congruence_into(IKH, P, tmp)
+    # P <- P - K (P H^T)^T = P - K S K^T: the upper triangle, mirrored
     for i in range(N_ERROR):
         for j in range(i, N_ERROR):
             acc = 0.0
             for a in range(m):
-                acc += K[i, a] * R_diag[a] * K[j, a]
-            P[i, j] += acc
+                acc += K[i, a] * PHt[j, a]
+            P[i, j] -= acc
             if j != i:
-                P[j, i] += acc
+                P[j, i] = P[i, j]
     # dx = K r and the reset
     dq = q_tmp[0]
     q_new = q_tmp[1]

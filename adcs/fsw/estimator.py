@@ -399,16 +399,16 @@ def estimate_into(params, b, k, row, period_s, x_truth, beta_true, z, ref_i, val
         record.q_bi_est[b, row] = q_bi_est
         record.omega_b_est[b, row] = omega_b_est
         return
-    x, P, F, Phi, tmp, r, H, R_diag, S, PHt, K, IKH, rk4, q_tmp, C = work
+    x, P, F, Phi, tmp, r, H, R_diag, S, PHt, K, step, rk4, q_tmp, C = work
     pattern = _pattern(params, valid)
     if k == 0:
         x[:] = params.x0[b]
         P[:, :] = params.p0[b]
     else:
-        _propagate_frame(params, b, k, period_s, pattern, tau_cmd_prev, wheel_speed_prev, x, P, F, Phi, IKH, tmp, rk4,
+        _propagate_frame(params, b, k, period_s, pattern, tau_cmd_prev, wheel_speed_prev, x, P, F, Phi, step, tmp, rk4,
                          q_tmp, lag_belief, u_steps)
     sm = params.sigma_meas[b, params.condition_of_pattern[pattern]]
-    _update_frame(params.update, params.order, sm, z, ref_i, valid, x, P, tmp, r, H, R_diag, S, PHt, K, IKH, q_tmp, C,
+    _update_frame(params.update, params.order, sm, z, ref_i, valid, x, P, tmp, r, H, R_diag, S, PHt, K, q_tmp, C,
                   record.innovation[b, row])
     for i in range(3):
         omega_b_est[i] = x[i]
@@ -425,7 +425,7 @@ def estimate_into(params, b, k, row, period_s, x_truth, beta_true, z, ref_i, val
 
 
 @njit(cache=True, inline="always")
-def _propagate_frame(params, b, k, period_s, pattern, tau_cmd_prev, wheel_speed_prev, x, P, F, Phi, IKH, tmp, rk4, q_tmp,
+def _propagate_frame(params, b, k, period_s, pattern, tau_cmd_prev, wheel_speed_prev, x, P, F, Phi, step, tmp, rk4, q_tmp,
                      lag_belief, u_steps):
     """Step 1 (and 4): propagate from t_{k-1} with the tachometer momentum and the modelled
     delivered torque of frame k - 1; reset the bias covariance at a gyro power cycle."""
@@ -440,7 +440,7 @@ def _propagate_frame(params, b, k, period_s, pattern, tau_cmd_prev, wheel_speed_
     tau[:] = sp[0]
     wheel_torques_into(params, b, tau_cmd_prev, lag_belief, u_steps)
     propagate_into(x, P, period_s, params.n_steps, params.inertia_b[b], params.inertia_inv_b[b], h_w, u_steps,
-                   tau, sp[1], sp[2], F, Phi, IKH, tmp, rk4)
+                   tau, sp[1], sp[2], F, Phi, step, tmp, rk4)
     if params.bias_on and math.floor(k * period_s / params.power_cycle_s) > math.floor((k - 1) * period_s / params.power_cycle_s):
         for i in range(6, N_ERROR):  # the gyros were power-cycled: their bias is new
             for j in range(N_ERROR):
@@ -449,7 +449,7 @@ def _propagate_frame(params, b, k, period_s, pattern, tau_cmd_prev, wheel_speed_
 
 
 @njit(cache=True, inline="always")
-def _update_frame(update, order, sm, z, ref_i, valid, x, P, tmp, r, H, R_diag, S, PHt, K, IKH, q_tmp, C, innovation):
+def _update_frame(update, order, sm, z, ref_i, valid, x, P, tmp, r, H, R_diag, S, PHt, K, q_tmp, C, innovation):
     """Step 2: update with every valid sensor, monolithic (all blocks stacked at the prior) or
     cascaded (one update per sensor in cascade order, each at the estimate the previous left);
     records each block's innovation. Takes the arrays it reads one by one: numba
@@ -466,7 +466,7 @@ def _update_frame(update, order, sm, z, ref_i, valid, x, P, tmp, r, H, R_diag, S
                     innovation[s, i] = r[m + i]
                 m += 3
         if m > 0:
-            kalman_update_into(x, P, r, H, R_diag, m, S, PHt, K, IKH, tmp, q_tmp)
+            kalman_update_into(x, P, r, H, R_diag, m, S, PHt, K, tmp, q_tmp)
     else:  # UPDATE_CASCADED
         for j in range(4):
             s = order[j]
@@ -476,7 +476,7 @@ def _update_frame(update, order, sm, z, ref_i, valid, x, P, tmp, r, H, R_diag, S
                 for i in range(3):
                     R_diag[i] = sm[s] * sm[s]
                     innovation[s, i] = r[i]
-                kalman_update_into(x, P, r, H, R_diag, 3, S, PHt, K, IKH, tmp, q_tmp)
+                kalman_update_into(x, P, r, H, R_diag, 3, S, PHt, K, tmp, q_tmp)
 
 
 @njit(cache=True, inline="always")
