@@ -3,7 +3,10 @@
 Some of a run's set-up costs more than its result is worth recomputing: a controller design
 needs scipy.signal (about 0.6 s to import on the reference 2-core machine: it brings
 scipy.stats, interpolate, optimize, ...), the wheels' torque-loop discretisation a 400 001-point
-step response (0.04 s). Each result is a pure function of a few numbers, so
+step response (0.04 s), the geomagnetic field along the orbit ppigrf and pandas (about 0.5 s
+per two-orbit field, adcs.environment.magfield), the thrust guidance's shift angles scipy.stats
+(0.5 s, adcs.fsw.thrust_guidance). Each result is a pure function of a few numbers (or of an
+array named by its SHA-256), so
 ``cached(kind, inputs, compute)`` stores it on first use and later runs load it (well under a
 millisecond) without importing or computing what made it. The store is the kernel cache's directory
 (adcs.core.jit_cache.derived_cache_dir), keyed by the package's sources and pruned with it; the key
@@ -14,7 +17,8 @@ unreadable entry, or an unwritable cache, only costs the computation.
 
 Bounded: within :func:`lookup_only` (a Monte Carlo member's own set-up, adcs.fly.build)
 entries are read but never written, so a campaign of dispersed members adds nothing to the
-store; only nominal set-ups, a handful per scenario, are kept.
+store, nor does a streamed run's segment (adcs.fly.segments); only nominal set-ups, a handful
+per scenario, are kept.
 """
 
 from __future__ import annotations

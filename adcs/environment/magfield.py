@@ -17,7 +17,10 @@ Conversion (exact, geocentric): with theta = colatitude, phi = longitude,
 with C_ei the TEME -> Earth-fixed rotation (GMST about z, :mod:`adcs.environment.frames`).
 Local north/east/down at the point: N = -e_theta, E = e_phi, D = -e_r.
 
-Cost: ppigrf rereads its coefficient file on every call (~15 ms), so the field is evaluated in few
+Cost: a run's field is kept in the set-up cache (adcs.core.derived_cache), keyed by the points'
+bytes, the date, the degree and ppigrf's version: a warm run of the same orbit neither imports
+ppigrf (and pandas) nor evaluates it (about 1 s of canx45_ato's two-orbit set-up, field and
+on-board field together). ppigrf rereads its coefficient file on every call (~15 ms), so the field is evaluated in few
 calls, with the coefficients at one date (the run's mid-point): the field's secular variation is
 < 200 nT/yr, i.e. < 0.3 nT per day of run, far below the model's own error. ppigrf holds its
 Legendre functions for every point at once (~10 kB a point, measured: a 2-day run would need
@@ -26,10 +29,14 @@ Legendre functions for every point at once (~10 kB a point, measured: a 2-day ru
 
 from __future__ import annotations
 
+import hashlib
 import warnings
 from datetime import datetime
+from importlib import metadata
 
 import numpy as np
+
+from adcs.core import derived_cache
 
 from .frames import as_utc_naive, ecef_to_geocentric, ecef_to_teme, teme_to_ecef
 
@@ -64,12 +71,20 @@ def igrf_ecef_t(r_e_m, date: datetime, max_degree: int = 13) -> np.ndarray:
     truncated at degree ``max_degree`` (13: the full model; the flight software's own field may
     be cut, adcs.fsw.ephemeris).
     """
-    import ppigrf  # here, not at module import: it brings pandas (0.2 s), and runs without an orbit need neither
-
     date = as_utc_naive(date)
     if not IGRF_VALID_FROM <= date <= IGRF_VALID_TO:
         raise ValueError(f"date={date.isoformat()}: IGRF-14 is defined from {IGRF_VALID_FROM.date()} "
                          f"to {IGRF_VALID_TO.date()}")
+    r_e_m = np.ascontiguousarray(r_e_m, dtype=np.float64)
+    inputs = (hashlib.sha256(r_e_m.tobytes()).hexdigest(), r_e_m.shape, date.isoformat(), max_degree,
+              metadata.version("ppigrf"))
+    return derived_cache.cached("igrf", inputs, lambda: _igrf_ecef_t(r_e_m, date, max_degree))
+
+
+def _igrf_ecef_t(r_e_m: np.ndarray, date: datetime, max_degree: int) -> np.ndarray:
+    """:func:`igrf_ecef_t` computed: ppigrf in chunks (module docstring)."""
+    import ppigrf  # here, not at module import: it brings pandas (0.2 s), and runs without an orbit need neither
+
     radius_m, colat, lon = ecef_to_geocentric(r_e_m)
     colat_deg = np.clip(np.degrees(colat), _POLE_GUARD_DEG, 180.0 - _POLE_GUARD_DEG)
     lon_deg = np.degrees(lon)

@@ -282,7 +282,8 @@ def _with_member_rows(nominal, members, ctx, scenario_dir, keys, inputs, guidanc
     """The nominal batch's inputs with every member's rows from its own scenario
     (adcs.core.batching.stack_members); the target law is rebuilt only for members whose target
     law, targets or initial attitude differ from the nominal."""
-    one_inputs, one_guidance, _ = _member_inputs(nominal, ctx, scenario_dir, keys[:1])
+    with derived_cache.lookup_only():  # the chunk's first member's draws: not a nominal set-up to keep
+        one_inputs, one_guidance, _ = _member_inputs(nominal, ctx, scenario_dir, keys[:1])
     mask = per_member_leaves(inputs, one_inputs, keys.size)
     guidance_mask = per_member_leaves(guidance, one_guidance, keys.size)
     differ = [k for k, member in enumerate(members) if _guidance_inputs(member) != _guidance_inputs(nominal)]

@@ -21,6 +21,7 @@ import dataclasses
 
 import numpy as np
 
+from adcs.core import derived_cache
 from adcs.core.loader import FieldError
 from adcs.environment.precompute import EnvironmentTimeline, precompute_environment, run_start, satrec_from_config
 from adcs.environment.stage import environment_arrays
@@ -70,12 +71,13 @@ def segment_inputs(built, scenario, k0: int, k1: int):
     if k0 == 0 and built.inputs.environment.r_i_m.shape[0] == last + 1:
         return built.inputs, built.environment  # the build precomputed the first segment's
     timeline = None
-    if scenario.environment is not None:
-        t_s = np.arange(k0, last + 1) * timing.frame_s
-        timeline = precompute_environment(scenario.environment, t_s, field_t_s=0.5 * (timing.n_frames * timing.frame_s))
-    env = environment_arrays(timeline, last + 1 - k0)
-    albedo = albedo_from_config(scenario.spacecraft.sensors.sun_sensors, env.r_i_m, env.sun_i, env.sun_distance_m)
-    ephemeris = onboard_ephemeris_rows(scenario, np.arange(k0, last + 1) * timing.frame_s, timing.n_frames * timing.frame_s)
+    with derived_cache.lookup_only():  # a segment's field is its own: a long run adds nothing to the set-up cache
+        if scenario.environment is not None:
+            t_s = np.arange(k0, last + 1) * timing.frame_s
+            timeline = precompute_environment(scenario.environment, t_s, field_t_s=0.5 * (timing.n_frames * timing.frame_s))
+        env = environment_arrays(timeline, last + 1 - k0)
+        albedo = albedo_from_config(scenario.spacecraft.sensors.sun_sensors, env.r_i_m, env.sun_i, env.sun_distance_m)
+        ephemeris = onboard_ephemeris_rows(scenario, np.arange(k0, last + 1) * timing.frame_s, timing.n_frames * timing.frame_s)
     return built.inputs._replace(environment=env, albedo=albedo, ephemeris=ephemeris), timeline
 
 

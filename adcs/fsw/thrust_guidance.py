@@ -74,6 +74,7 @@ import numpy as np
 from numba import njit
 from pydantic import Field, field_validator, model_validator
 
+from adcs.core import derived_cache
 from adcs.core.batching import batched, shared
 from adcs.core.loader import ConfigModel, FieldError
 from adcs.core.noise import uniform
@@ -353,11 +354,22 @@ def shift_location_deg(mean_deg: float, std_deg: float, min_deg: float, max_deg:
 
 def _shift_angles(s: GeneratorSettings, u: np.ndarray) -> np.ndarray:
     """theta (rad) from uniforms u (N, C) by the inverse CDF of the truncated normal (with
-    members' own shift settings: row by row, each as its own call computes it)."""
+    members' own shift settings: row by row, each as its own call computes it). A single run's
+    angles are kept in the set-up cache (adcs.core.derived_cache): its warm run does not import
+    scipy.stats (0.5 s) nor solve for the location; a batch's rows, a campaign's, are computed."""
+    shift = ("shift_mean_rad", "shift_std_rad", "shift_min_rad", "shift_max_rad")
+    if any(np.ndim(getattr(s, f)) for f in shift):
+        return np.concatenate([_truncated_normal_angles(_member_row(s, b), u[b:b + 1]) for b in range(u.shape[0])])
+    if u.shape[0] == 1:
+        return derived_cache.cached("shift_angles", (*(getattr(s, f) for f in shift), u),
+                                    lambda: _truncated_normal_angles(s, u))
+    return _truncated_normal_angles(s, u)
+
+
+def _truncated_normal_angles(s: GeneratorSettings, u: np.ndarray) -> np.ndarray:
+    """:func:`_shift_angles` computed, for one set of shift settings."""
     from scipy.stats import truncnorm
 
-    if any(np.ndim(getattr(s, f)) for f in ("shift_mean_rad", "shift_std_rad", "shift_min_rad", "shift_max_rad")):
-        return np.concatenate([_shift_angles(_member_row(s, b), u[b:b + 1]) for b in range(u.shape[0])])
     mean, std = s.shift_mean_rad / DEG, s.shift_std_rad / DEG
     lo, hi = s.shift_min_rad / DEG, s.shift_max_rad / DEG
     if std == 0.0:
