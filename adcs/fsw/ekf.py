@@ -137,30 +137,6 @@ def _step_transition_into(x, dt, inertia, inertia_inv, h_w, A, step):
 
 
 @njit(cache=True, inline="always")
-def _product_into(A, B, out):
-    """out = A B for (9, 9) matrices (out aliases neither)."""
-    for i in range(N_ERROR):
-        for j in range(N_ERROR):
-            acc = 0.0
-            for m in range(N_ERROR):
-                acc += A[i, m] * B[m, j]
-            out[i, j] = acc
-
-
-@njit(cache=True, inline="always")
-def _congruence_into(T, P, tmp):
-    """P <- T P T^T, written symmetric (tmp: (>= 9, 9) scratch)."""
-    _product_into(T, P, tmp)
-    for i in range(N_ERROR):
-        for j in range(i, N_ERROR):
-            acc = 0.0
-            for m in range(N_ERROR):
-                acc += tmp[i, m] * T[j, m]
-            P[i, j] = acc
-            P[j, i] = acc
-
-
-@njit(cache=True, inline="always")
 def _dynamic_product_into(step, Phi, tmp):
     """Phi <- step Phi on the [d_omega, d_theta] block: both are diag(block, 1) with a lower block
     triangular block (module docstring), so the bias block stays the identity and the rest is zeros."""
