@@ -46,7 +46,7 @@ Measurement blocks (3 rows each, residual r = z - h(x_est), H = dh/d(dx)):
 ((h)^x: C(dq) C v ~ v - d_theta x v = v + v^x d_theta.)
 
 Update, K = P H^T (H P H^T + R)^-1, dx = K r, P <- P - K (P H^T)^T (= (1 - K H) P for this optimal K: the
-Joseph form's value in a ninth of its products, symmetric by construction);
+Joseph form's value, symmetric by construction, in 45 m multiplications against its ~1,650 for m = 3);
 reset: omega += d_omega, q <- dq (x) q with dq = [d_theta/2, 1] / sqrt(1 + |d_theta|^2/4), beta += d_beta.
 The S^-1 solve is a hand-written Cholesky on preallocated scratch: numba's np.linalg allocates
 its results on every call, and this runs every frame of every member.
