@@ -26,9 +26,10 @@ if [ ! -f "$stamp" ] || [ "$root/pyproject.toml" -nt "$stamp" ] || [ "$constrain
   # uv (pinned in constraints.txt) installs the same pinned versions as pip in half the time (a
   # 2-core machine with empty caches: 26 s against 55 s); pip does it where uv cannot. Bytecode is
   # compiled at install, as pip does: where PYTHONDONTWRITEBYTECODE is set, nothing compiles it
-  # later, and every process's imports would take twice as long.
+  # later, and every process's imports would take twice as long. No uv cache is kept: it would
+  # leave 0.8 GB of unpacked wheels under ~/.cache/uv for an install made once.
   if ! { quiet_pip install --quiet -c "$constraints" uv \
-         && "$venv/bin/python" -m uv pip install --quiet --compile-bytecode --python "$venv/bin/python" \
+         && "$venv/bin/python" -m uv pip install --quiet --no-cache --compile-bytecode --python "$venv/bin/python" \
               -c "$constraints" -e "$root[test]"; }; then
     say "uv could not install; installing with pip instead ..."
     quiet_pip install --quiet -c "$constraints" -e "$root[test]"
