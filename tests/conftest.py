@@ -1,5 +1,5 @@
-"""Shared fixtures: paths to the bundled scenarios and a helper to write YAML variants; the
-order the suite's files start in."""
+"""Shared fixtures: paths to the bundled scenarios, a helper to write YAML variants, a private
+set-up cache; the order the suite's files start in."""
 
 from collections import Counter
 from pathlib import Path
@@ -52,6 +52,15 @@ def scenario_variant(tmp_path):
         return path
 
     return make
+
+
+@pytest.fixture
+def setup_cache(tmp_path, monkeypatch):
+    """A private, empty set-up cache (adcs.core.derived_cache); yields its directory."""
+    from adcs.core import derived_cache
+
+    monkeypatch.setattr(derived_cache, "cache_dir", lambda: tmp_path / "derived")
+    return tmp_path / "derived"
 
 
 @pytest.fixture(autouse=True)

@@ -571,13 +571,6 @@ def assert_same_design(a: ControllerDesign, b: ControllerDesign):
             assert_bitwise_equal(getattr(a, name), getattr(b, name))
 
 
-@pytest.fixture
-def design_cache(tmp_path, monkeypatch):
-    """A private, empty set-up cache; yields its directory."""
-    monkeypatch.setattr(derived_cache, "cache_dir", lambda: tmp_path / "derived")
-    return tmp_path / "derived"
-
-
 def bundled_design_inputs(path):
     """(controller spec, inertia, bias momentum, period) as adcs.fly.build derives them."""
     scenario = load_model(path, Scenario)
@@ -587,12 +580,12 @@ def bundled_design_inputs(path):
 
 
 @pytest.mark.parametrize("path", BUNDLED, ids=lambda p: p.stem)
-def test_a_bundled_design_from_the_cache_is_scipys_bit_for_bit(path, design_cache, monkeypatch):
+def test_a_bundled_design_from_the_cache_is_scipys_bit_for_bit(path, setup_cache, monkeypatch):
     spec, inertia, bias, period = bundled_design_inputs(path)
     if spec.type == "open_loop":
         pytest.skip("no design")
     stored = design_from_config(spec, inertia, bias, period)  # designed and stored
-    assert len(list(design_cache.glob(f"design_{spec.type}-*.pickle"))) == 1
+    assert len(list(setup_cache.glob(f"design_{spec.type}-*.pickle"))) == 1
     calls = []
     monkeypatch.setitem(design_module._DESIGNERS, spec.type, lambda *a, **k: calls.append(1))
     loaded = design_from_config(spec, inertia, bias, period)
@@ -605,7 +598,7 @@ def test_a_bundled_design_from_the_cache_is_scipys_bit_for_bit(path, design_cach
     assert loaded.summary() == fresh.summary()
 
 
-def test_every_method_round_trips_through_the_cache(design_cache, all_methods):
+def test_every_method_round_trips_through_the_cache(setup_cache, all_methods):
     inputs = {
         "pd": dict(settling_time_s=TS, overshoot_pct=OS, period_s=T, axis_spread=SPREAD, wheel_bias_momentum_b=H_BIAS),
         "pid": dict(**PID_ARGS, integral_pole_factor=1.0, wheel_bias_momentum_b=H_BIAS),
@@ -615,10 +608,10 @@ def test_every_method_round_trips_through_the_cache(design_cache, all_methods):
     for method, kwargs in inputs.items():
         for _ in range(2):  # designed and stored, then loaded
             assert_same_design(cached_design(method, INERTIA, **kwargs), all_methods[method])
-    assert len(list(design_cache.iterdir())) == 4
+    assert len(list(setup_cache.iterdir())) == 4
 
 
-def test_the_cache_keys_every_bit_of_every_input_and_survives_a_corrupt_entry(design_cache):
+def test_the_cache_keys_every_bit_of_every_input_and_survives_a_corrupt_entry(setup_cache):
     args = dict(settling_time_s=TS, overshoot_pct=OS, period_s=T, axis_spread=SPREAD, wheel_bias_momentum_b=H_BIAS)
     base = cached_design("pd", INERTIA, **args)
     nudged = cached_design("pd", INERTIA, **{**args, "settling_time_s": np.nextafter(TS, np.inf)})
@@ -626,17 +619,17 @@ def test_the_cache_keys_every_bit_of_every_input_and_survives_a_corrupt_entry(de
     inertia = INERTIA.copy()
     inertia[0, 1] = inertia[1, 0] = np.nextafter(inertia[0, 1], 1.0)
     cached_design("pd", inertia, **args)
-    assert len(list(design_cache.iterdir())) == 3
-    for entry in design_cache.iterdir():  # truncated entries: designed afresh and rewritten
+    assert len(list(setup_cache.iterdir())) == 3
+    for entry in setup_cache.iterdir():  # truncated entries: designed afresh and rewritten
         entry.write_bytes(entry.read_bytes()[:40])
     assert_same_design(cached_design("pd", INERTIA, **args), base)
     assert_same_design(cached_design("pd", INERTIA, **args), base)
 
 
-def test_a_design_that_fails_is_not_cached(design_cache):
+def test_a_design_that_fails_is_not_cached(setup_cache):
     with pytest.raises(ValueError, match="overshoot_pct"):
         cached_design("pd", INERTIA, settling_time_s=TS, overshoot_pct=150.0, period_s=T, axis_spread=SPREAD)
-    assert not design_cache.exists() or not any(design_cache.iterdir())
+    assert not setup_cache.exists() or not any(setup_cache.iterdir())
 
 
 def test_a_warm_build_of_the_bundled_pd_scenario_imports_no_scipy_signal():
@@ -654,7 +647,7 @@ def test_a_warm_build_of_the_bundled_pd_scenario_imports_no_scipy_signal():
     assert done.stdout.split("\n")[-2] == "pd []"
 
 
-def test_the_wheels_torque_loop_from_the_cache_is_the_computed_one(design_cache):
+def test_the_wheels_torque_loop_from_the_cache_is_the_computed_one(setup_cache):
     from adcs.actuators.reaction_wheel import drive_from_config, torque_loop_discretisation
 
     spec = load_model(ROOT / "scenarios" / "canx45_slew90.yaml", Scenario).spacecraft.wheels
@@ -666,4 +659,4 @@ def test_the_wheels_torque_loop_from_the_cache_is_the_computed_one(design_cache)
             for got, want in ((drive.lag_phi[0, j], phi), (drive.lag_gamma[0, j], gamma),
                               (drive.lag_mean_state[0, j], mean_state), (drive.lag_mean_input[0, j], mean_input)):
                 assert_bitwise_equal(got, want)
-    assert len(list(design_cache.glob("torque_loop-*.pickle"))) == 1
+    assert len(list(setup_cache.glob("torque_loop-*.pickle"))) == 1

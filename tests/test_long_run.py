@@ -10,7 +10,6 @@ import pytest
 import yaml
 
 import adcs.fly.simulation
-from adcs.core import derived_cache
 from adcs.environment.albedo import albedo_cells
 from adcs.environment.precompute import precompute_environment
 from adcs.fly.build import build
@@ -94,8 +93,7 @@ def test_a_stream_directory_of_another_run_is_refused(tmp_path):
         _streamed(tmp_path, _brite(600.0, 170.0))
 
 
-def test_a_segments_arrays_are_segment_sized_and_add_nothing_to_the_setup_cache(tmp_path, monkeypatch):
-    monkeypatch.setattr(derived_cache, "cache_dir", lambda: tmp_path / "derived")
+def test_segments_are_segment_sized_and_add_nothing_to_the_setup_cache(tmp_path, monkeypatch, setup_cache):
     sizes = []
     allocate = adcs.fly.simulation.allocate_record
 
@@ -108,14 +106,14 @@ def test_a_segments_arrays_are_segment_sized_and_add_nothing_to_the_setup_cache(
     built = build(scenario, ROOT / "scenarios")
     assert built.inputs.environment.r_i_m.shape[0] == 201 and built.inputs.albedo.e_w_m2.shape[0] == 201
     assert built.environment.t_s.size == 201
-    kept = sorted((tmp_path / "derived").iterdir())  # the build's own: its first segment's field
+    kept = sorted(setup_cache.iterdir())  # the build's own: its first segment's field
     assert any(p.name.startswith("igrf-") for p in kept)
     fly_streamed(built, scenario, tmp_path / "stream", {})
     assert sizes == [200] * 5 + [1]  # samples 0..1000: five segments of 200 frames and the last sample
     for k0, k1 in segment_bounds(built.inputs.timing.n_frames, 200):
         inputs, timeline = segment_inputs(built, scenario, k0, k1)
         assert inputs.environment.r_i_m.shape[0] == min(k1, 1000) - k0 + 1 == timeline.t_s.size
-    assert sorted((tmp_path / "derived").iterdir()) == kept  # a long run's segments: computed, never kept
+    assert sorted(setup_cache.iterdir()) == kept  # a long run's segments: computed, never kept
 
 
 def test_a_segments_environment_is_the_whole_runs_rows_bit_for_bit():

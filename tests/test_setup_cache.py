@@ -23,13 +23,6 @@ ROOT = Path(__file__).resolve().parents[1]
 DATE = datetime(2026, 6, 1)
 
 
-@pytest.fixture
-def setup_cache(tmp_path, monkeypatch):
-    """A private, empty set-up cache; yields its directory."""
-    monkeypatch.setattr(derived_cache, "cache_dir", lambda: tmp_path / "derived")
-    return tmp_path / "derived"
-
-
 def uncached(call):
     """call() with no set-up cache at all."""
     with pytest.MonkeyPatch.context() as patch:
